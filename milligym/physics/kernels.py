@@ -533,9 +533,24 @@ def _first_root(c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_
             e2 += mag * al * al
             e3 += mag * al * al * al
             e4 += mag * al * al * al * al
+        tol1 = _ROOT_REL_TOL * (abs(c1) + 2.0 * abs(c2) * horizon + e1)
+        tol2 = _ROOT_REL_TOL * (2.0 * abs(c2) + e2)
         if f0 <= tol:
-            if f1 < 0.0 or f0 < -tol:
+            # At (or numerically at) zero: a root unless the function is provably leaving.
+            # A dip that the next derivative reverses within s_min (e.g. a foot whose
+            # acceleration is -1e-10 m/s^2 at a lift-off decided within round-off) is
+            # not a contact.
+            if f0 < -tol:
                 return t, it + 1
+            if f1 < -tol1:
+                if not (f2 > 0.0 and -2.0 * f1 < f2 * s_min):
+                    return t, it + 1
+            elif f1 <= tol1:
+                if f2 < -tol2:
+                    if not (f3 > 0.0 and -3.0 * f2 < f3 * s_min):
+                        return t, it + 1
+                elif f2 <= tol2 and f3 < -_ROOT_REL_TOL * e3:
+                    return t, it + 1
         fp = max(f0, 0.0)
         # order 0: the polynomial part stays above the oscillation envelope
         poly_t = c0 + (c1 + c2 * t) * t
@@ -565,10 +580,11 @@ def _first_root(c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_
             s = max(s, (f1 + math.sqrt(f1 * f1 + 2.0 * kk * fp)) / kk)
         # orders 3 and 4 (polynomial part has no third derivative): for starts at a
         # contact with zero slope, e.g. right after lift-off
-        if f1 >= 0.0 and f2 > 0.0 and e3 > 0.0:
-            s = max(s, 3.0 * f2 / e3 * (1.0 - 1e-9))
-        if f1 >= 0.0 and f2 >= 0.0 and f3 > 0.0 and e4 > 0.0:
-            s = max(s, 4.0 * f3 / e4 * (1.0 - 1e-9))
+        if f1 >= -tol1:
+            if f2 > 0.0 and e3 > 0.0:
+                s = max(s, 3.0 * f2 / e3 * (1.0 - 1e-9))
+            if f2 >= -tol2 and f3 > 0.0 and e4 > 0.0:
+                s = max(s, 4.0 * f3 / e4 * (1.0 - 1e-9))
         if s < s_min:
             s = s_min
         t += s
@@ -619,19 +635,65 @@ def _int_exp(lam, length, power):
 
 
 # ----------------------------------------------------------------------------- contact
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _goes_negative(f0, f1, f2, s0, s1, s2):
+    """Does a function with value f0 and derivatives f1, f2 turn negative right now?
+
+    Each comparison allows round-off relative to the absolute-sum scale s_k of the
+    quantity, so that a value that is zero by construction (a force exactly on the
+    friction cone, a slip velocity just set to zero) is decided by its next derivative.
+    """
+    tol = 1e-11
+    if f0 < -tol * s0:
+        return True
+    if f0 > tol * s0:
+        return False
+    if f1 < -tol * s1:
+        return True
+    if f1 > tol * s1:
+        return False
+    return f2 < -tol * s2
+
+
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _contact_force(tb, i, p, n, d, w, vcmd, buf, buf2):
-    """Normal force per unit mass Fz/M, its rate, tangential Fy/M (stance phase p)."""
+def _contact_force(tb, i, p, n, d, w, vcmd, buf, buf2, buf3):
+    """Contact force per unit mass in stance phase p and its first two rates.
+
+    Returns (Fz/M, d/dt, d2/dt2, their absolute-sum scales, ey.q'', d/dt, d2/dt2 and
+    scales): Fz/M = g + ez.q'' and Fy/M = ey.q'' (stick), from w' = A w + b.
+    """
     _rhs(tb, i, p, d, w, vcmd, buf)
     _amul(tb, i, p, d, buf, buf2)
-    fz = tb.scalars[i, T_GRAVITY]
-    dfz = 0.0
-    ey_qdd = 0.0
+    _amul(tb, i, p, d, buf2, buf3)
+    g = tb.scalars[i, T_GRAVITY]
+    fz0 = g
+    fz1 = 0.0
+    fz2 = 0.0
+    sz0 = g
+    sz1 = 0.0
+    sz2 = 0.0
+    fy0 = 0.0
+    fy1 = 0.0
+    fy2 = 0.0
+    sy0 = 0.0
+    sy1 = 0.0
+    sy2 = 0.0
     for r in range(n):
-        fz += tb.modes[i, M_EZ, r] * buf[n + r]
-        dfz += tb.modes[i, M_EZ, r] * buf2[n + r]
-        ey_qdd += tb.modes[i, M_EY, r] * buf[n + r]
-    return fz, dfz, ey_qdd
+        ez = tb.modes[i, M_EZ, r]
+        ey = tb.modes[i, M_EY, r]
+        fz0 += ez * buf[n + r]
+        fz1 += ez * buf2[n + r]
+        fz2 += ez * buf3[n + r]
+        sz0 += abs(ez * buf[n + r])
+        sz1 += abs(ez * buf2[n + r])
+        sz2 += abs(ez * buf3[n + r])
+        fy0 += ey * buf[n + r]
+        fy1 += ey * buf2[n + r]
+        fy2 += ey * buf3[n + r]
+        sy0 += abs(ey * buf[n + r])
+        sy1 += abs(ey * buf2[n + r])
+        sy2 += abs(ey * buf3[n + r])
+    return fz0, fz1, fz2, sz0, sz1, sz2, fy0, fy1, fy2, sy0, sy1, sy2
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -754,10 +816,14 @@ def _cross_boundary(tb, gr, x, ix, i, n, ahead, stats):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, stats):
-    """Consistency loop at an instant: immediate lift-off, stick <-> slip."""
-    g = tb.scalars[i, T_GRAVITY]
-    tol_f = 1e-12 * g
+def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats):
+    """Consistency loop at an instant: immediate lift-off, stick <-> slip.
+
+    Stick leaves the cone, slip stops, and stance lifts off only if the corresponding
+    function turns negative now (:func:`_goes_negative`); a slip entered at the cone
+    boundary starts with zero slip velocity and zero slip acceleration, and keeps going
+    when its second derivative is positive.
+    """
     for _ in range(16):
         mode = ix[i, I_MODE]
         if mode == FLIGHT:
@@ -765,7 +831,8 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, stats):
             return OK
         seg = ix[i, I_SEG]
         mu = tb.surfaces[i, SF_MU, gr.layout[i, GL_SURF + seg]]
-        p = _phase_index(tb, gr, i, mode, ix[i, I_SLIP], seg)
+        slip = ix[i, I_SLIP]
+        p = _phase_index(tb, gr, i, mode, slip, seg)
         if tb.counts[i, C_NTERMS + tb.phases.shape[1] + p] == 0:
             if mode == SLIP:
                 _stop_foot_tangentially(tb, gr, x, ix, i, n, stats)
@@ -773,8 +840,10 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, stats):
                 continue
             return ERR_PHASE
         _pack_w(x, i, n, d, w)
-        fz, dfz, fy = _contact_force(tb, i, p, n, d, w, vcmd, buf, buf2)
-        if fz < -tol_f or (fz <= tol_f and dfz < 0.0):
+        fz0, fz1, fz2, sz0, sz1, sz2, fy0, fy1, fy2, sy0, sy1, sy2 = _contact_force(
+            tb, i, p, n, d, w, vcmd, buf, buf2, buf3
+        )
+        if _goes_negative(fz0, fz1, fz2, sz0, sz1, sz2):
             ix[i, I_MODE] = FLIGHT
             ix[i, I_WALL] = 0
             stats[i, S_LIFTOFFS] += 1.0
@@ -782,24 +851,32 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, stats):
         if mode == STICK:
             if not math.isinf(mu):
                 wall = ix[i, I_WALL]
-                if fy > mu * fz + tol_f and wall != -1:
+                ms0 = mu * sz0 + sy0
+                ms1 = mu * sz1 + sy1
+                ms2 = mu * sz2 + sy2
+                # mu Fz - Fy < 0: the pinned foot needs more forward force than friction gives
+                if wall != -1 and _goes_negative(
+                    mu * fz0 - fy0, mu * fz1 - fy1, mu * fz2 - fy2, ms0, ms1, ms2
+                ):
                     ix[i, I_MODE] = SLIP
                     ix[i, I_SLIP] = -1
                     ix[i, I_WALL] = 0
                     continue
-                if fy < -mu * fz - tol_f and wall != 1:
+                if wall != 1 and _goes_negative(
+                    mu * fz0 + fy0, mu * fz1 + fy1, mu * fz2 + fy2, ms0, ms1, ms2
+                ):
                     ix[i, I_MODE] = SLIP
                     ix[i, I_SLIP] = 1
                     ix[i, I_WALL] = 0
                     continue
             return OK
-        # slip: does the foot keep sliding in the direction of its sign?
-        s = ix[i, I_SLIP]
-        vs = x[i, X_VY] - _dot_q(tb, M_EY, x, i, n, X_QD)
-        ey_qdd = fy  # ey . q'' of the slip phase
-        dvs = -s * mu * fz - ey_qdd
-        sv = s * vs
-        if sv < -1e-14 or (sv <= 1e-14 and s * dvs <= 0.0):
+        # slip: s v_s with v_s = vy - ey.qd, s v_s' = -mu Fz/M - s ey.q''
+        ey_qd = _dot_q(tb, M_EY, x, i, n, X_QD)
+        sv0 = slip * (x[i, X_VY] - ey_qd)
+        sv1 = -mu * fz0 - slip * fy0
+        sv2 = -mu * fz1 - slip * fy1
+        ss0 = abs(x[i, X_VY]) + abs(ey_qd) + 1e-300
+        if _goes_negative(sv0, sv1, sv2, ss0, mu * sz0 + sy0, mu * sz1 + sy1):
             _enter_stick(tb, gr, x, ix, i, n)
             continue
         return OK
@@ -1180,7 +1257,7 @@ def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc
             ix[i, I_WALL] = 0
         elif kind == EV_SLIP_STOP:
             _enter_stick(tb, gr, x, ix, i, n)
-        status = _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, stats)
+        status = _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, tmp, stats)
         row = int(stats[i, S_EVLOG])
         if row < evlog.shape[0]:
             evlog[row, L_T] = x[i, X_T]
@@ -1343,7 +1420,7 @@ def _advance_lane(
         stats[i, S_ENERGY] += _signed_energy(tb, i, x[i, X_VCMD], level, to_next)
         stats[i, S_SWITCHES] += 1.0
         x[i, X_VCMD] = level
-        st = _resolve_contact(tb, gr, x, ix, i, n, d, level, ws[2], ws[6], ws[7], stats)
+        st = _resolve_contact(tb, gr, x, ix, i, n, d, level, ws[2], ws[6], ws[7], ws[12], stats)
         if st != OK:
             status[i] = st
             return
@@ -1386,7 +1463,7 @@ def _advance_lane(
         stats[i, S_ENERGY] += _signed_energy(tb, i, old, new, math.pi / omega)
         stats[i, S_SWITCHES] += 1.0
         x[i, X_VCMD] = new
-        st = _resolve_contact(tb, gr, x, ix, i, n, d, new, ws[2], ws[6], ws[7], stats)
+        st = _resolve_contact(tb, gr, x, ix, i, n, d, new, ws[2], ws[6], ws[7], ws[12], stats)
         if st != OK:
             status[i] = st
             return
