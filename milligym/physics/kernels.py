@@ -491,20 +491,29 @@ def _event_coefficients(tb, i, p, d, nt, nfn, cpoly, lw, ld, weq, a, w0, wd0, wd
 def _first_root(c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_lam):
     """First t in [0, horizon] where F reaches 0 from above, or -1 (none), -2 (failed).
 
+    ``F(t) = c0 + c1 t + c2 t^2 + sum_j w_j Re(C_j e^{lambda_j t})`` with ``C = coef[k]``.
+    Safe steps come from Taylor lower bounds of orders 0-4 whose remainders are bounded by
+    the envelope ``e_m = sum_j w_j |C_j| |lambda_j|^m e^{Re(lambda_j) t}``. Decaying terms'
+    envelopes only shrink later; growing terms (slip flutter) are bounded over windows
+    of one e-folding time, so every conclusion holds up to the window end ``h_loc``.
     Returns (t, evaluations).
     """
     scale = abs(c0) + abs(c1) * horizon + abs(c2) * horizon * horizon
     lam_max = 0.0
+    growth = 0.0
     for j in range(nt):
         mag_row[j] = wt_row[j] * abs(coef[k, j])
         abs_lam[j] = abs(lam_row[j])
         scale += mag_row[j]
         lam_max = max(lam_max, abs_lam[j])
+        growth = max(growth, lam_row[j].real)
     if scale == 0.0:
         return -1.0, 0
     tol = _ROOT_REL_TOL * scale
     s_min = 1e-9 / lam_max if lam_max > 0.0 else 1e-12 * horizon
+    window = 1.0 / growth if growth > 0.0 else horizon
     t = 0.0
+    h_loc = min(horizon, window)
     for it in range(_MAX_ROOT_IT):
         f0 = c0 + (c1 + c2 * t) * t
         f1 = c1 + 2.0 * c2 * t
@@ -527,7 +536,7 @@ def _first_root(c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_
             f2 += wt * zl2.real
             f3 += wt * (zl2 * lam).real
             al = abs_lam[j]
-            mag = mag_row[j] * ex
+            mag = mag_row[j] * (ex if lam.real <= 0.0 else math.exp(lam.real * h_loc))
             e0 += mag
             e1 += mag * al
             e2 += mag * al * al
@@ -552,44 +561,52 @@ def _first_root(c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_
                 elif f2 <= tol2 and f3 < -_ROOT_REL_TOL * e3:
                     return t, it + 1
         fp = max(f0, 0.0)
-        # order 0: the polynomial part stays above the oscillation envelope
-        poly_t = c0 + (c1 + c2 * t) * t
-        poly_end = c0 + (c1 + c2 * horizon) * horizon
-        pmin = min(poly_t, poly_end)
+        no_root = False
+        # order 0: the polynomial part stays above the oscillation envelope on [t, h_loc]
+        pmin = min(c0 + (c1 + c2 * t) * t, c0 + (c1 + c2 * h_loc) * h_loc)
         if c2 > 0.0:
             tv = -c1 / (2.0 * c2)
-            if t < tv < horizon:
+            if t < tv < h_loc:
                 pmin = min(pmin, c0 + (c1 + c2 * tv) * tv)
         if pmin - e0 > tol:
-            return -1.0, it + 1
-        # order 1: |F'| <= |c1 + 2 c2 t| + 2|c2| s + e1 on [t, t + s]
-        dd = abs(c1 + 2.0 * c2 * t) + e1
-        ac2 = abs(c2)
+            no_root = True
         s = 0.0
-        if dd > 0.0 or ac2 > 0.0:
-            s = 2.0 * fp / (dd + math.sqrt(dd * dd + 4.0 * ac2 * fp))
-        else:
-            return -1.0, it + 1
-        # order 2: F'' >= 2 c2 - e2 =: -kk
-        kk = e2 - 2.0 * c2
-        if kk <= 0.0:
-            if f1 >= 0.0:
+        if not no_root:
+            # order 1: |F'| <= |c1 + 2 c2 t| + 2|c2| s + e1 on [t, t + s]
+            dd = abs(c1 + 2.0 * c2 * t) + e1
+            ac2 = abs(c2)
+            if dd > 0.0 or ac2 > 0.0:
+                s = 2.0 * fp / (dd + math.sqrt(dd * dd + 4.0 * ac2 * fp))
+            else:
+                no_root = True
+        if not no_root:
+            # order 2: F'' >= 2 c2 - e2 =: -kk
+            kk = e2 - 2.0 * c2
+            if kk <= 0.0:
+                if f1 >= 0.0:
+                    no_root = True
+                else:
+                    s = max(s, fp / (-f1))
+            else:
+                s = max(s, (f1 + math.sqrt(f1 * f1 + 2.0 * kk * fp)) / kk)
+        if not no_root:
+            # orders 3 and 4 (the polynomial part has no third derivative): for starts
+            # at a contact with zero slope, e.g. right after a lift-off
+            if f1 >= -tol1:
+                if f2 > 0.0 and e3 > 0.0:
+                    s = max(s, 3.0 * f2 / e3 * (1.0 - 1e-9))
+                if f2 >= -tol2 and f3 > 0.0 and e4 > 0.0:
+                    s = max(s, 4.0 * f3 / e4 * (1.0 - 1e-9))
+            if s < s_min:
+                s = s_min
+        if no_root or t + s > h_loc:
+            # no root up to the window end
+            if h_loc >= horizon:
                 return -1.0, it + 1
-            s = max(s, fp / (-f1))
+            t = h_loc
+            h_loc = min(horizon, t + window)
         else:
-            s = max(s, (f1 + math.sqrt(f1 * f1 + 2.0 * kk * fp)) / kk)
-        # orders 3 and 4 (polynomial part has no third derivative): for starts at a
-        # contact with zero slope, e.g. right after lift-off
-        if f1 >= -tol1:
-            if f2 > 0.0 and e3 > 0.0:
-                s = max(s, 3.0 * f2 / e3 * (1.0 - 1e-9))
-            if f2 >= -tol2 and f3 > 0.0 and e4 > 0.0:
-                s = max(s, 4.0 * f3 / e4 * (1.0 - 1e-9))
-        if s < s_min:
-            s = s_min
-        t += s
-        if t > horizon:
-            return -1.0, it + 1
+            t += s
     return -2.0, _MAX_ROOT_IT
 
 
@@ -816,13 +833,14 @@ def _cross_boundary(tb, gr, x, ix, i, n, ahead, stats):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats):
+def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, fresh_slip):
     """Consistency loop at an instant: immediate lift-off, stick <-> slip.
 
     Stick leaves the cone, slip stops, and stance lifts off only if the corresponding
-    function turns negative now (:func:`_goes_negative`); a slip entered at the cone
-    boundary starts with zero slip velocity and zero slip acceleration, and keeps going
-    when its second derivative is positive.
+    function turns negative now (:func:`_goes_negative`). A slip just entered at the cone
+    boundary (``fresh_slip``) starts with zero slip velocity and a slip acceleration that
+    is zero up to the cone residual amplified by the contact compliance; its sign is
+    decided by the slip jerk unless the acceleration is clearly (1e-6 relative) negative.
     """
     for _ in range(16):
         mode = ix[i, I_MODE]
@@ -861,6 +879,7 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats):
                     ix[i, I_MODE] = SLIP
                     ix[i, I_SLIP] = -1
                     ix[i, I_WALL] = 0
+                    fresh_slip = True
                     continue
                 if wall != 1 and _goes_negative(
                     mu * fz0 + fy0, mu * fz1 + fy1, mu * fz2 + fy2, ms0, ms1, ms2
@@ -868,6 +887,7 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats):
                     ix[i, I_MODE] = SLIP
                     ix[i, I_SLIP] = 1
                     ix[i, I_WALL] = 0
+                    fresh_slip = True
                     continue
             return OK
         # slip: s v_s with v_s = vy - ey.qd, s v_s' = -mu Fz/M - s ey.q''
@@ -876,7 +896,11 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats):
         sv1 = -mu * fz0 - slip * fy0
         sv2 = -mu * fz1 - slip * fy1
         ss0 = abs(x[i, X_VY]) + abs(ey_qd) + 1e-300
-        if _goes_negative(sv0, sv1, sv2, ss0, mu * sz0 + sy0, mu * sz1 + sy1):
+        ss1 = mu * sz0 + sy0
+        if fresh_slip:
+            ss1 *= 1e5
+        if _goes_negative(sv0, sv1, sv2, ss0, ss1, mu * sz1 + sy1):
+            fresh_slip = False
             _enter_stick(tb, gr, x, ix, i, n)
             continue
         return OK
@@ -1257,7 +1281,22 @@ def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc
             ix[i, I_WALL] = 0
         elif kind == EV_SLIP_STOP:
             _enter_stick(tb, gr, x, ix, i, n)
-        status = _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, tmp, stats)
+        status = _resolve_contact(
+            tb,
+            gr,
+            x,
+            ix,
+            i,
+            n,
+            d,
+            vcmd,
+            w,
+            buf,
+            buf2,
+            tmp,
+            stats,
+            kind == EV_CONE_POS or kind == EV_CONE_NEG,
+        )
         row = int(stats[i, S_EVLOG])
         if row < evlog.shape[0]:
             evlog[row, L_T] = x[i, X_T]
@@ -1420,7 +1459,9 @@ def _advance_lane(
         stats[i, S_ENERGY] += _signed_energy(tb, i, x[i, X_VCMD], level, to_next)
         stats[i, S_SWITCHES] += 1.0
         x[i, X_VCMD] = level
-        st = _resolve_contact(tb, gr, x, ix, i, n, d, level, ws[2], ws[6], ws[7], ws[12], stats)
+        st = _resolve_contact(
+            tb, gr, x, ix, i, n, d, level, ws[2], ws[6], ws[7], ws[12], stats, False
+        )
         if st != OK:
             status[i] = st
             return
@@ -1463,7 +1504,9 @@ def _advance_lane(
         stats[i, S_ENERGY] += _signed_energy(tb, i, old, new, math.pi / omega)
         stats[i, S_SWITCHES] += 1.0
         x[i, X_VCMD] = new
-        st = _resolve_contact(tb, gr, x, ix, i, n, d, new, ws[2], ws[6], ws[7], ws[12], stats)
+        st = _resolve_contact(
+            tb, gr, x, ix, i, n, d, new, ws[2], ws[6], ws[7], ws[12], stats, False
+        )
         if st != OK:
             status[i] = st
             return

@@ -203,7 +203,10 @@ def fill_lane(tables: LaneTables, lane: int, robot: Robot, surfaces: Sequence[Su
             b1[n : 2 * n] = minv @ kappa
         a_inv = np.linalg.inv(a_mat)
         lam, vec = np.linalg.eig(a_mat)
-        if np.max(lam.real) > 1e-9 * np.max(np.abs(lam)):
+        # flight and stick are passive (damped) systems; slip may flutter (friction can
+        # feed energy into the modes), which the kernels handle, so only those two
+        # must be stable
+        if p in (PHASE_FLIGHT, PHASE_STICK) and np.max(lam.real) > 1e-9 * np.max(np.abs(lam)):
             raise ValueError(
                 f"robot {robot.name!r}: {label} dynamics are unstable (eigenvalue "
                 f"{lam[np.argmax(lam.real)]:.4g} 1/s); check damping and friction"
