@@ -385,6 +385,34 @@ class Ensemble:
         return values[:, 1:]
 
 
+@dataclass
+class Integrity:
+    """Kernel health counters summed over every lane a validation run simulated.
+
+    ``ke_gain`` (impacts that increased kinetic energy) and ``cone_fail`` (no-slip impacts
+    whose sticking impulse would pull) should stay 0 (kernels.S_KE_GAIN, S_CONE_FAIL);
+    ``max_events_half`` is the largest event count inside one half period.
+    """
+
+    lanes: int = 0
+    failed: int = 0
+    ke_gain: int = 0
+    cone_fail: int = 0
+    max_events_half: int = 0
+    messages: list[str] = field(default_factory=list)
+
+    def add(self, stats: np.ndarray) -> None:
+        rows = np.atleast_2d(stats)
+        self.ke_gain += int(np.sum(rows[:, K.S_KE_GAIN]))
+        self.cone_fail += int(np.sum(rows[:, K.S_CONE_FAIL]))
+        self.max_events_half = max(self.max_events_half, int(np.max(rows[:, K.S_MAX_EVENTS_HALF])))
+
+    def fail(self, message: str) -> None:
+        self.failed += 1
+        if len(self.messages) < 5:
+            self.messages.append(message)
+
+
 def run_lanes(
     robots: Sequence[Robot],
     frequency_hz: np.ndarray,
@@ -392,14 +420,17 @@ def run_lanes(
     settings: Settings,
     desc: str,
     progress: bool = True,
+    integrity: Integrity | None = None,
     chunk: int = 768,
-) -> tuple[np.ndarray, np.ndarray, int]:
-    """Advance every lane through transient then window; returns (stats, window_s, failures).
+) -> tuple[np.ndarray, np.ndarray]:
+    """Advance every lane through transient then window; returns (window stats, window_s).
 
     Lanes are shuffled (fixed permutation) so that every chunk mixes cheap and expensive
     frequencies and numba's threads stay busy. A chunk raising :class:`SimulationError`
-    is re-run lane by lane; lanes that still fail get NaN statistics.
+    is re-run lane by lane; lanes that still fail get NaN statistics and are counted in
+    ``integrity``.
     """
+    health = Integrity() if integrity is None else integrity
     n = len(robots)
     f = np.asarray(frequency_hz, dtype=float)
     v = np.asarray(voltage_v, dtype=float)
@@ -411,40 +442,43 @@ def run_lanes(
         )
     out = np.full((n, K.NSTAT), np.nan)
     order = np.random.default_rng(12345).permutation(n)
-    failures = 0
     bar = Progress(n, desc, progress)
     for start in range(0, n, chunk):
         idx = order[start : start + chunk]
         try:
-            out[idx] = _advance(robots, idx, f, v, transient, window, settings.parallel)
+            out[idx] = _advance(robots, idx, f, v, transient, window, settings.parallel, health)
         except SimulationError:
             for lane in idx:
+                one = np.array([lane])
                 try:
-                    one = np.array([lane])
-                    out[lane] = _advance(robots, one, f, v, transient, window, False)[0]
+                    out[lane] = _advance(robots, one, f, v, transient, window, False, health)[0]
                 except SimulationError as error:
-                    failures += 1
-                    print(f"    lane failed ({f[lane]:g} Hz, {v[lane]:g} V): {error}")
+                    text = f"{robots[lane].name} at {f[lane]:g} Hz, {v[lane]:g} V: {error}"
+                    health.fail(text)
+                    print(f"    lane failed: {text}", flush=True)
         bar.update(len(idx))
     bar.close()
-    return out, window, failures
+    health.lanes += n
+    return out, window
 
 
-def _advance(robots, idx, f, v, transient, window, parallel) -> np.ndarray:
+def _advance(robots, idx, f, v, transient, window, parallel, health: Integrity) -> np.ndarray:
     sim = BatchSimulator([robots[i] for i in idx], parallel=parallel)
-    sim.advance(f[idx], v[idx], transient[idx])
-    return sim.advance(f[idx], v[idx], window[idx]).copy()
+    health.add(sim.advance(f[idx], v[idx], transient[idx]))
+    stats = sim.advance(f[idx], v[idx], window[idx]).copy()
+    health.add(stats)
+    return stats
 
 
 class Context:
-    """Shared state of one validation run: settings, caches, output paths, failures."""
+    """Shared state of one validation run: settings, caches, output paths, kernel health."""
 
     def __init__(self, settings: Settings, out_dir: Path, progress: bool = True) -> None:
         self.settings = settings
         self.out_dir = out_dir
         self.figure_dir = out_dir / "figures"
         self.progress = progress
-        self.failures = 0
+        self.integrity = Integrity()
         self._cache: dict[object, Ensemble] = {}
 
     def ensemble(
@@ -464,16 +498,22 @@ class Context:
         reals = realisations(robot, n_seeds)
         n_real = len(reals)
         lanes = [r for _ in range(f.size) for r in reals]
-        stats, window, failures = run_lanes(
-            lanes, np.repeat(f, n_real), np.repeat(v, n_real), self.settings, desc, self.progress
+        before = self.integrity.failed
+        stats, window = run_lanes(
+            lanes,
+            np.repeat(f, n_real),
+            np.repeat(v, n_real),
+            self.settings,
+            desc,
+            self.progress,
+            self.integrity,
         )
-        self.failures += failures
         result = Ensemble(
             frequency_hz=f,
             voltage_v=v,
             stats=stats.reshape(f.size, n_real, K.NSTAT),
             window_s=window.reshape(f.size, n_real)[:, 0],
-            failures=failures,
+            failures=self.integrity.failed - before,
         )
         self._cache[key] = result
         return result
@@ -795,6 +835,8 @@ def two_leg_checks(ctx: Context, name: str) -> Section:
     # hop -> run transition (model.md 10)
     if 160.0 in trans:
         nominal, half, lo, hi = transition_numbers(trans[160.0])
+        t160 = trans[160.0]
+        last_hop = first_true(t160.frequency_hz[::-1], t160.gait[::-1, 0] == HOP)
         others = "; ".join(
             f"{v:g} V: nominal {transition_numbers(e)[0]:g} Hz, 50 % point "
             f"{transition_numbers(e)[1]:g} Hz"
@@ -804,7 +846,8 @@ def two_leg_checks(ctx: Context, name: str) -> Section:
         grid = f"{s.transition_step_hz:g} Hz grid"
         common = (
             f"Lowest frequency (1-{s.transition_max_hz:g} Hz, {grid}) whose gait is not "
-            f"'hop'. Per-seed lowest: {lo:g}-{hi:g} Hz. Other voltages: {others}."
+            f"'hop'. Nominal: hop and non-hop interleave up to {last_hop:g} Hz (the highest "
+            f"hop). Per-seed lowest: {lo:g}-{hi:g} Hz. Other voltages: {others}."
         )
         for label_kind, low_hz, high_hz in (("sim", 10.0, 15.0), ("exp", 15.0, 20.0)):
             for what, value in (
@@ -1058,15 +1101,15 @@ def parametric_study(ctx: Context, name: str) -> Section:
     keys = list(robots)
     # jump heights: one lane per (ratio, angle), nominal only
     lanes = [robots[k] for k in keys]
-    stats, _, fails = run_lanes(
+    stats, _ = run_lanes(
         lanes,
         np.full(len(lanes), 2.0),
         np.full(len(lanes), volts),
         s,
         "Fig. 6 jumps",
         ctx.progress,
+        ctx.integrity,
     )
-    ctx.failures += fails
     for (i, j), row in zip(keys, stats):
         psi_z[i, j] = row[K.S_COM_MAX] / robots[i, j].groups(volts).z_eq_m
     # running speed: (ratio, angle, frequency, seed)
@@ -1076,10 +1119,15 @@ def parametric_study(ctx: Context, name: str) -> Section:
         for f_hz in band:
             lanes.extend(reals[k])
             freqs.extend([f_hz] * s.band_seeds)
-    stats, _, fails = run_lanes(
-        lanes, np.array(freqs), np.full(len(lanes), volts), s, "Fig. 7 speeds", ctx.progress
+    stats, _ = run_lanes(
+        lanes,
+        np.array(freqs),
+        np.full(len(lanes), volts),
+        s,
+        "Fig. 7 speeds",
+        ctx.progress,
+        ctx.integrity,
     )
-    ctx.failures += fails
     speed = (stats[:, K.S_PROGRESS] / stats[:, K.S_DURATION]).reshape(
         len(keys), band.size, s.band_seeds
     )
@@ -1409,14 +1457,16 @@ def plot_fig4(ctx: Context, name: str, robot: Robot, sweeps: dict[float, Ensembl
     axes = np.atleast_2d(axes).reshape(2, len(volts))
     # the paper's numbers: (frequency, value, error, kind); one annotation per panel
     paper_points = {
-        (160.0, "height"): ([(2.0, 1.3, 0.0, "sim")], "Fig. 9 (2 Hz): 1.3 mm"),
+        (160.0, "height"): ([(2.0, 1.3, 0.0, "sim")], "Fig. 9 (2 Hz): 1.3 mm", (6, 14)),
         (160.0, "speed"): (
             [(5.0, 3.9, 0.0, "sim"), (5.0, 4.2, 0.0, "exp")],
             "Fig. 10 (5 Hz): sim 3.9, exp 4.2 mm/s",
+            (6, -22),
         ),
         (100.0, "speed"): (
             [(200.0, 30.5, 0.0, "sim"), (200.0, 33.4, 4.5, "exp")],
             "Fig. 11 (200 Hz): sim 30.5,\nexp 33.4 ± 4.5 mm/s",
+            (-10, 4),
         ),
     }
     for col, v in enumerate(volts):
@@ -1447,7 +1497,9 @@ def plot_fig4(ctx: Context, name: str, robot: Robot, sweeps: dict[float, Ensembl
             ax.fill_between(f, mean - sd, mean + sd, color="k", alpha=0.12, lw=0)
             ax.plot(f, mean, "k-", lw=1.2, label=f"mean ± sd ({seeds.shape[1]} seeds)")
             ax.plot(f, values[:, 0] * scale, "--", color="tab:purple", lw=0.8, label="nominal")
-            points, text = paper_points.get((v, "height" if row == 0 else "speed"), ([], ""))
+            points, text, offset = paper_points.get(
+                (v, "height" if row == 0 else "speed"), ([], "", (0, 0))
+            )
             for fx, yx, err, kind in points:
                 ax.errorbar(
                     fx,
@@ -1465,11 +1517,12 @@ def plot_fig4(ctx: Context, name: str, robot: Robot, sweeps: dict[float, Ensembl
                 ax.annotate(
                     text,
                     (points[-1][0], points[-1][1]),
-                    xytext=(8, -4 if row == 0 else 10),
+                    xytext=offset,
                     textcoords="offset points",
                     fontsize=7,
                     color="tab:red",
-                    ha="left" if points[-1][0] < 100 else "right",
+                    ha="left" if offset[0] > 0 else "right",
+                    bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1.0},
                 )
             ax.set_xscale("log")
             ax.set_xlim(1.0, 1000.0)
@@ -1540,7 +1593,8 @@ def plot_trajectories(ctx: Context, name: str, robot: Robot) -> list[Figure]:
     ax.set_xlabel("time (s)")
     ax.set_ylabel("height (mm)")
     ax.set_title(f"Fig. 9 analogue: {name}, 2 Hz, 160 V (jump {res.jump_height_m * MM:.2f} mm)")
-    ax.legend(fontsize=8, loc="upper right")
+    ax.set_ylim(top=1.3 * max(1.3, float(np.max(t["z_m"])) * MM))
+    ax.legend(fontsize=8, loc="upper center", ncol=3, framealpha=0.95)
     ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(ctx.figure_path(f"fig09_z_2Hz_160V_{name}.png"), dpi=130)
@@ -1678,12 +1732,13 @@ def plot_fig15(ctx: Context, name: str, robot: Robot, volts: float) -> Figure:
             psi = res.psi_z_max
             jump = res.jump_height_m
     ax_z.axhline(2.0, color="tab:red", ls="--", lw=0.8, label="paper: ~2 mm (Ψ_z,max = 28)")
+    ax_z.set_ylim(top=2.6)
     ax_z.set_ylabel("CoM height (mm)")
     ax_z.set_title(
         f"Fig. 15 analogue: {name}, 2 Hz, {volts:g} V "
         f"(jump {jump * MM:.2f} mm, Ψ_z,max = {psi:.1f})"
     )
-    ax_z.legend(fontsize=7, loc="upper right", ncol=2)
+    ax_z.legend(fontsize=7, loc="upper center", ncol=5, framealpha=0.95)
     ax_y.set_ylabel("forward position (mm)")
     ax_y.set_xlabel("time (s)")
     for ax in (ax_z, ax_y):
@@ -1750,7 +1805,7 @@ def render_markdown(
     command: str,
     settings: Settings,
     wall_s: float,
-    failures: int,
+    integrity: Integrity,
     started: dt.datetime,
 ) -> str:
     checks = [c for sec in sections for c in sec.checks]
@@ -1768,8 +1823,11 @@ def render_markdown(
         f"- Wall time: {wall_s:.1f} s ({'quick' if settings.quick else 'full'} mode; "
         f"{os.cpu_count()} CPUs, Python {platform.python_version()}, numpy {np.__version__}, "
         f"numba {numba.__version__})",
-        f"- Result: **{n_pass} PASS, {n_fail} FAIL**, {n_info} informational, "
-        f"{failures} failed simulation lanes",
+        f"- Result: **{n_pass} PASS, {n_fail} FAIL**, {n_info} informational",
+        f"- Kernel health over {integrity.lanes} simulated lanes: {integrity.failed} failed "
+        f"(SimulationError), {integrity.ke_gain} impacts that gained kinetic energy, "
+        f"{integrity.cone_fail} no-slip impacts needing a pulling impulse (both should be "
+        f"0), at most {integrity.max_events_half} events in one half period",
         "",
         "Generated by `milligym/validate.py`; do not edit by hand. Nothing in the model is "
         "fitted to these numbers: every row uses the presets as they are.",
@@ -1794,6 +1852,9 @@ def render_markdown(
         "- Energy conventions (model.md 11.3): 'bipolar' charges 1/2 C (dV)^2 per switch of "
         "the ±V square wave (dV = 2V); 'literal' is eq. 20, 1/2 C V^2 per switch.",
     ]
+    if integrity.messages:
+        lines += ["", "Failed lanes (statistics set to NaN, excluded from means):", ""]
+        lines += [f"- `{_cell(m)[:400]}`" for m in integrity.messages]
     if settings.quick:
         lines += [
             "",
@@ -1909,7 +1970,7 @@ def main(argv: list[str] | None = None) -> int:
     sections, ctx = run_validation(robots, out_dir, settings, progress=not args.no_progress)
     wall = time.perf_counter() - t0
     command = " ".join([PROG, *args_list])
-    text = render_markdown(sections, command, settings, wall, ctx.failures, started)
+    text = render_markdown(sections, command, settings, wall, ctx.integrity, started)
     (out_dir / "validation.md").write_text(text, encoding="utf-8")
     payload = {
         "command": command,
@@ -1917,7 +1978,8 @@ def main(argv: list[str] | None = None) -> int:
         "version": __version__,
         "wall_time_s": round(wall, 2),
         "settings": dataclasses.asdict(settings),
-        "failed_lanes": ctx.failures,
+        "failed_lanes": ctx.integrity.failed,
+        "integrity": dataclasses.asdict(ctx.integrity),
         "reasons": REASONS,
         "checks": [
             dataclasses.asdict(c) | {"verdict": c.verdict} for sec in sections for c in sec.checks

@@ -833,77 +833,122 @@ def _cross_boundary(tb, gr, x, ix, i, n, ahead, stats):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, fresh_slip):
-    """Consistency loop at an instant: immediate lift-off, stick <-> slip.
+def _slip_consistent(tb, gr, i, n, d, seg, sign, mu, vcmd, w, buf, buf2, buf3):
+    """Can slip with ``sign`` start from rest (v_s = 0): Fz >= 0 and s v_s' >= 0?"""
+    p = 2 + 2 * gr.layout[i, GL_SURF + seg] + (0 if sign > 0 else 1)
+    fz0, fz1, fz2, sz0, sz1, sz2, fy0, fy1, fy2, sy0, sy1, sy2 = _contact_force(
+        tb, i, p, n, d, w, vcmd, buf, buf2, buf3
+    )
+    if _goes_negative(fz0, fz1, fz2, sz0, sz1, sz2):
+        return False
+    # s v_s' = -mu Fz/M - s ey.q''; at a stick -> slip transition it is zero up to the
+    # cone residual amplified by the contact compliance: decide by the jerk unless the
+    # acceleration is clearly (1e-6 relative) negative
+    ms0 = mu * sz0 + sy0
+    return not _goes_negative(
+        -mu * fz0 - sign * fy0,
+        -mu * fz1 - sign * fy1,
+        -mu * fz2 - sign * fy2,
+        1e5 * ms0,
+        mu * sz1 + sy1,
+        mu * sz2 + sy2,
+    )
 
-    Stick leaves the cone, slip stops, and stance lifts off only if the corresponding
-    function turns negative now (:func:`_goes_negative`). A slip just entered at the cone
-    boundary (``fresh_slip``) starts with zero slip velocity and a slip acceleration that
-    is zero up to the cone residual amplified by the contact compliance; its sign is
-    decided by the slip jerk unless the acceleration is clearly (1e-6 relative) negative.
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, event):
+    """Pick the consistent contact mode at an instant (the contact complementarity).
+
+    A pinned foot (stick, foot velocity zero) stays pinned if the normal force stays
+    compressive and inside the friction cone (faces of steps push without limit). Else
+    the first consistent candidate is taken: flight if the free foot does not accelerate
+    into the ground, slip with the sign the cone violation calls for (then the other
+    sign) if its normal force is compressive and the foot accelerates in the slip
+    direction. A sliding foot lifts off when its normal force turns tensile and is
+    pinned when its slip velocity reaches zero. Every sign test allows round-off and is
+    decided by the next derivative when the value is zero by construction
+    (:func:`_goes_negative`). With one leg mode flight is always consistent when stick
+    needs tension (model.md 7); with several, slip can be the answer. No consistent mode
+    (a Painleve paradox) is ``ERR_CONSISTENCY``. ``event`` is the kind of event that
+    just fired (or ``EV_NONE``): a stick lift-off or cone event found by the root search
+    counts as the corresponding violation, so that the decision here cannot disagree with
+    the root search's tolerance.
     """
-    for _ in range(16):
+    for _ in range(8):
         mode = ix[i, I_MODE]
         if mode == FLIGHT:
             ix[i, I_WALL] = 0
             return OK
         seg = ix[i, I_SEG]
         mu = tb.surfaces[i, SF_MU, gr.layout[i, GL_SURF + seg]]
-        slip = ix[i, I_SLIP]
-        p = _phase_index(tb, gr, i, mode, slip, seg)
-        if tb.counts[i, C_NTERMS + tb.phases.shape[1] + p] == 0:
-            if mode == SLIP:
+        _pack_w(x, i, n, d, w)
+        if mode == SLIP:
+            slip = ix[i, I_SLIP]
+            p = _phase_index(tb, gr, i, mode, slip, seg)
+            if tb.counts[i, C_NTERMS + tb.phases.shape[1] + p] == 0:
+                # slid onto a no-slip surface
                 _stop_foot_tangentially(tb, gr, x, ix, i, n, stats)
                 _enter_stick(tb, gr, x, ix, i, n)
                 continue
-            return ERR_PHASE
-        _pack_w(x, i, n, d, w)
-        fz0, fz1, fz2, sz0, sz1, sz2, fy0, fy1, fy2, sy0, sy1, sy2 = _contact_force(
-            tb, i, p, n, d, w, vcmd, buf, buf2, buf3
-        )
-        if _goes_negative(fz0, fz1, fz2, sz0, sz1, sz2):
-            ix[i, I_MODE] = FLIGHT
-            ix[i, I_WALL] = 0
-            stats[i, S_LIFTOFFS] += 1.0
-            continue
-        if mode == STICK:
-            if not math.isinf(mu):
-                wall = ix[i, I_WALL]
-                ms0 = mu * sz0 + sy0
-                ms1 = mu * sz1 + sy1
-                ms2 = mu * sz2 + sy2
-                # mu Fz - Fy < 0: the pinned foot needs more forward force than friction gives
-                if wall != -1 and _goes_negative(
-                    mu * fz0 - fy0, mu * fz1 - fy1, mu * fz2 - fy2, ms0, ms1, ms2
-                ):
-                    ix[i, I_MODE] = SLIP
-                    ix[i, I_SLIP] = -1
-                    ix[i, I_WALL] = 0
-                    fresh_slip = True
-                    continue
-                if wall != 1 and _goes_negative(
-                    mu * fz0 + fy0, mu * fz1 + fy1, mu * fz2 + fy2, ms0, ms1, ms2
-                ):
-                    ix[i, I_MODE] = SLIP
-                    ix[i, I_SLIP] = 1
-                    ix[i, I_WALL] = 0
-                    fresh_slip = True
-                    continue
+            ey_qd = _dot_q(tb, M_EY, x, i, n, X_QD)
+            sv0 = slip * (x[i, X_VY] - ey_qd)
+            if sv0 <= 1e-12 * (abs(x[i, X_VY]) + abs(ey_qd) + 1e-300):
+                _enter_stick(tb, gr, x, ix, i, n)  # slip stopped: re-decide from rest
+                continue
+            fz0, fz1, fz2, sz0, sz1, sz2, fy0, fy1, fy2, sy0, sy1, sy2 = _contact_force(
+                tb, i, p, n, d, w, vcmd, buf, buf2, buf3
+            )
+            if _goes_negative(fz0, fz1, fz2, sz0, sz1, sz2):
+                ix[i, I_MODE] = FLIGHT
+                stats[i, S_LIFTOFFS] += 1.0
+                continue
             return OK
-        # slip: s v_s with v_s = vy - ey.qd, s v_s' = -mu Fz/M - s ey.q''
-        ey_qd = _dot_q(tb, M_EY, x, i, n, X_QD)
-        sv0 = slip * (x[i, X_VY] - ey_qd)
-        sv1 = -mu * fz0 - slip * fy0
-        sv2 = -mu * fz1 - slip * fy1
-        ss0 = abs(x[i, X_VY]) + abs(ey_qd) + 1e-300
-        ss1 = mu * sz0 + sy0
-        if fresh_slip:
-            ss1 *= 1e5
-        if _goes_negative(sv0, sv1, sv2, ss0, ss1, mu * sz1 + sy1):
-            fresh_slip = False
-            _enter_stick(tb, gr, x, ix, i, n)
-            continue
-        return OK
+        # stick: foot pinned at rest
+        fz0, fz1, fz2, sz0, sz1, sz2, fy0, fy1, fy2, sy0, sy1, sy2 = _contact_force(
+            tb, i, 1, n, d, w, vcmd, buf, buf2, buf3
+        )
+        tensile = event == EV_LIFTOFF or _goes_negative(fz0, fz1, fz2, sz0, sz1, sz2)
+        wall = ix[i, I_WALL]
+        slide_back = event == EV_CONE_POS
+        slide_fwd = event == EV_CONE_NEG
+        event = EV_NONE
+        if not math.isinf(mu):
+            ms0 = mu * sz0 + sy0
+            ms1 = mu * sz1 + sy1
+            ms2 = mu * sz2 + sy2
+            # mu Fz - Fy < 0: the pinned foot needs more forward force than friction gives
+            slide_back = slide_back or (
+                wall != -1
+                and _goes_negative(mu * fz0 - fy0, mu * fz1 - fy1, mu * fz2 - fy2, ms0, ms1, ms2)
+            )
+            slide_fwd = slide_fwd or (
+                wall != 1
+                and _goes_negative(mu * fz0 + fy0, mu * fz1 + fy1, mu * fz2 + fy2, ms0, ms1, ms2)
+            )
+        if not (tensile or slide_back or slide_fwd):
+            return OK
+        if tensile:
+            # free foot: height 0, velocity 0, acceleration -(g + ez.q''_flight)
+            fl0, fl1, fl2, fs0, fs1, fs2, _a, _b, _c, _d, _e, _f = _contact_force(
+                tb, i, 0, n, d, w, vcmd, buf, buf2, buf3
+            )
+            if not _goes_negative(-fl0, -fl1, -fl2, fs0, fs1, fs2):
+                ix[i, I_MODE] = FLIGHT
+                ix[i, I_WALL] = 0
+                stats[i, S_LIFTOFFS] += 1.0
+                return OK
+        if not math.isinf(mu):
+            first = -1 if slide_back else 1
+            for attempt in range(2):
+                sign = first if attempt == 0 else -first
+                if (sign == -1 and wall == -1) or (sign == 1 and wall == 1):
+                    continue
+                if _slip_consistent(tb, gr, i, n, d, seg, sign, mu, vcmd, w, buf, buf2, buf3):
+                    ix[i, I_MODE] = SLIP
+                    ix[i, I_SLIP] = sign
+                    ix[i, I_WALL] = 0
+                    return OK
+        return ERR_CONSISTENCY
     return ERR_CONSISTENCY
 
 
@@ -1267,36 +1312,13 @@ def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc
             _cross_boundary(tb, gr, x, ix, i, n, True, stats)
         elif kind == EV_BEHIND:
             _cross_boundary(tb, gr, x, ix, i, n, False, stats)
-        elif kind == EV_LIFTOFF:
+        elif kind == EV_LIFTOFF and mode == SLIP:
             ix[i, I_MODE] = FLIGHT
-            ix[i, I_WALL] = 0
             stats[i, S_LIFTOFFS] += 1.0
-        elif kind == EV_CONE_POS:
-            ix[i, I_MODE] = SLIP
-            ix[i, I_SLIP] = -1
-            ix[i, I_WALL] = 0
-        elif kind == EV_CONE_NEG:
-            ix[i, I_MODE] = SLIP
-            ix[i, I_SLIP] = 1
-            ix[i, I_WALL] = 0
         elif kind == EV_SLIP_STOP:
             _enter_stick(tb, gr, x, ix, i, n)
-        status = _resolve_contact(
-            tb,
-            gr,
-            x,
-            ix,
-            i,
-            n,
-            d,
-            vcmd,
-            w,
-            buf,
-            buf2,
-            tmp,
-            stats,
-            kind == EV_CONE_POS or kind == EV_CONE_NEG,
-        )
+        # stick lift-off and cone events: the consistency step picks flight or slip
+        status = _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, tmp, stats, kind)
         row = int(stats[i, S_EVLOG])
         if row < evlog.shape[0]:
             evlog[row, L_T] = x[i, X_T]
@@ -1460,7 +1482,7 @@ def _advance_lane(
         stats[i, S_SWITCHES] += 1.0
         x[i, X_VCMD] = level
         st = _resolve_contact(
-            tb, gr, x, ix, i, n, d, level, ws[2], ws[6], ws[7], ws[12], stats, False
+            tb, gr, x, ix, i, n, d, level, ws[2], ws[6], ws[7], ws[12], stats, EV_NONE
         )
         if st != OK:
             status[i] = st
@@ -1505,7 +1527,7 @@ def _advance_lane(
         stats[i, S_SWITCHES] += 1.0
         x[i, X_VCMD] = new
         st = _resolve_contact(
-            tb, gr, x, ix, i, n, d, new, ws[2], ws[6], ws[7], ws[12], stats, False
+            tb, gr, x, ix, i, n, d, new, ws[2], ws[6], ws[7], ws[12], stats, EV_NONE
         )
         if st != OK:
             status[i] = st
