@@ -36,6 +36,7 @@ import platform
 import subprocess
 import sys
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -536,6 +537,15 @@ def _fmt(value: float, digits: int = 3) -> str:
     magnitude = math.floor(math.log10(abs(value)))
     decimals = max(0, digits - 1 - magnitude)
     return f"{value:.{decimals}f}"
+
+
+def finite_mean(values: np.ndarray, axis: int) -> np.ndarray:
+    """Mean over ``axis`` of the finite entries; NaN (no warning) where there are none."""
+    finite = np.isfinite(values)
+    count = np.sum(finite, axis=axis)
+    total = np.sum(np.where(finite, values, 0.0), axis=axis)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, total / np.maximum(count, 1), np.nan)
 
 
 def mean_sd(values: np.ndarray) -> tuple[float, float, int]:
@@ -1131,16 +1141,22 @@ def parametric_study(ctx: Context, name: str) -> Section:
     speed = (stats[:, K.S_PROGRESS] / stats[:, K.S_DURATION]).reshape(
         len(keys), band.size, s.band_seeds
     )
-    mean_speed = np.nanmean(speed, axis=2)
+    mean_speed = finite_mean(speed, axis=2)
     for n, (i, j) in enumerate(keys):
         grp = robots[i, j].groups(volts)
         scale = grp.z_eq_m * 2.0 * math.pi * f_n
+        if not np.any(np.isfinite(mean_speed[n])):
+            continue  # every lane of this robot failed (counted in the kernel health)
         best = int(np.nanargmax(mean_speed[n]))
         psi_y[i, j] = mean_speed[n, best] / scale
         if angles[j] == 0.0:
-            psi_y_max[i, j] = 0.0
+            psi_y_max[i, j] = 0.0  # e_y = 0: no forward force at all
             continue
-        res = simulate(robots[i, j], float(band[best]), volts, s.duration_s, record=True)
+        try:
+            res = simulate(robots[i, j], float(band[best]), volts, s.duration_s, record=True)
+        except SimulationError as error:
+            ctx.integrity.fail(f"{robots[i, j].name} at {band[best]:g} Hz (eq. 18): {error}")
+            continue
         psi_y_max[i, j] = res.max_speed_mps / scale
     sec.figures.append(plot_fig6_7(ctx, name, angles, ratios, psi_z, psi_y, psi_y_max, g))
 
@@ -1921,7 +1937,24 @@ def run_validation(
         for fn in VALIDATORS.get(name, ()):
             start = time.perf_counter()
             print(f"[{name}] {fn.__name__} ...", flush=True)
-            sections.append(fn(ctx, name))
+            with warnings.catch_warnings():
+                # failed lanes are NaN by design (counted in ctx.integrity); nan-reductions
+                # over them may be empty
+                warnings.filterwarnings("ignore", category=RuntimeWarning, module="numpy")
+                warnings.filterwarnings("ignore", "Mean of empty slice", RuntimeWarning)
+                warnings.filterwarnings("ignore", "Degrees of freedom", RuntimeWarning)
+                try:
+                    sections.append(fn(ctx, name))
+                except SimulationError as error:
+                    # a single simulate() call (a trajectory figure) failed: report, go on
+                    ctx.integrity.fail(f"{name} {fn.__name__}: {error}")
+                    sections.append(
+                        Section(
+                            f"{name}: {fn.__name__} could not run",
+                            name,
+                            text=f"SimulationError: `{_cell(str(error))[:600]}`",
+                        )
+                    )
             print(f"[{name}] {fn.__name__} done in {time.perf_counter() - start:.1f} s", flush=True)
     return sections, ctx
 

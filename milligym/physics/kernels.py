@@ -864,7 +864,7 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
     the first consistent candidate is taken: flight if the free foot does not accelerate
     into the ground, slip with the sign the cone violation calls for (then the other
     sign) if its normal force is compressive and the foot accelerates in the slip
-    direction. A sliding foot lifts off when its normal force turns tensile and is
+    direction, and flight as the last resort. A sliding foot lifts off when its normal force turns tensile and is
     pinned when its slip velocity reaches zero. Every sign test allows round-off and is
     decided by the next derivative when the value is zero by construction
     (:func:`_goes_negative`). With one leg mode flight is always consistent when stick
@@ -927,16 +927,16 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
             )
         if not (tensile or slide_back or slide_fwd):
             return OK
-        if tensile:
-            # free foot: height 0, velocity 0, acceleration -(g + ez.q''_flight)
-            fl0, fl1, fl2, fs0, fs1, fs2, _a, _b, _c, _d, _e, _f = _contact_force(
-                tb, i, 0, n, d, w, vcmd, buf, buf2, buf3
-            )
-            if not _goes_negative(-fl0, -fl1, -fl2, fs0, fs1, fs2):
-                ix[i, I_MODE] = FLIGHT
-                ix[i, I_WALL] = 0
-                stats[i, S_LIFTOFFS] += 1.0
-                return OK
+        # free foot: height 0, velocity 0, acceleration -(g + ez.q''_flight)
+        fl0, fl1, fl2, fs0, fs1, fs2, _a, _b, _c, _d, _e, _f = _contact_force(
+            tb, i, 0, n, d, w, vcmd, buf, buf2, buf3
+        )
+        flight_ok = not _goes_negative(-fl0, -fl1, -fl2, fs0, fs1, fs2)
+        if tensile and flight_ok:
+            ix[i, I_MODE] = FLIGHT
+            ix[i, I_WALL] = 0
+            stats[i, S_LIFTOFFS] += 1.0
+            return OK
         if not math.isinf(mu):
             first = -1 if slide_back else 1
             for attempt in range(2):
@@ -948,6 +948,12 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
                     ix[i, I_SLIP] = sign
                     ix[i, I_WALL] = 0
                     return OK
+        if flight_ok:
+            # no slip can start (it would need tension): the foot leaves the ground
+            ix[i, I_MODE] = FLIGHT
+            ix[i, I_WALL] = 0
+            stats[i, S_LIFTOFFS] += 1.0
+            return OK
         return ERR_CONSISTENCY
     return ERR_CONSISTENCY
 
