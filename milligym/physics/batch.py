@@ -95,7 +95,7 @@ def lane_state(x: np.ndarray, ix: np.ndarray, lane: int) -> dict[str, object]:
         "vz_mps": float(x[lane, K.X_VZ]),
         "q_m": x[lane, K.X_Q : K.X_Q + K.NM].tolist(),
         "qd_mps": x[lane, K.X_QD : K.X_QD + K.NM].tolist(),
-        "mode": ("flight", "stick", "slip")[int(ix[lane, K.I_MODE])],
+        "mode": ("flight", "stick", "slip", "wall")[int(ix[lane, K.I_MODE])],
         "slip_sign": int(ix[lane, K.I_SLIP]),
         "segment": int(ix[lane, K.I_SEG]),
         "drive_v": float(x[lane, K.X_VCMD]),

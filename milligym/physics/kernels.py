@@ -64,7 +64,7 @@ M_STANCE = 6  # stance mass matrix rows 6..6+NM-1
 NMODEROW = M_STANCE + NM
 # surfaces (N, 3, S)
 SF_COR, SF_MU, SF_MU_IMP = 0, 1, 2
-# phases (N, P, 5 + D, D): vectors first, then the D rows of A
+# phases (N, P = 3 + 2 S, 5 + D, D): vectors first, then the D rows of A
 PH_B0, PH_B1, PH_WEQ0, PH_WEQ1, PH_WEIGHT = 0, 1, 2, 3, 4
 PH_A = 5
 # eigen (N, P, 1 + 2 D, D) complex: lambda, then vec rows (vec[r, j] at row 1 + r),
@@ -83,7 +83,9 @@ GL_SURF = 1  # surface of segment k at 1 + k
 NWORK = 15 + 3 * 4 + 4  # 15 vectors, 3 x MAX_FN event rows, 2 RK4 rows, 2 root rows
 NCWORK = 3 + 4  # amplitudes, MAX_FN coefficient rows, 2 energy rows
 
-FLIGHT, STICK, SLIP = 0, 1, 2
+FLIGHT, STICK, SLIP, WALL = 0, 1, 2, 3
+PHASE_WALL = 2  # phase table of the foot pinned against a face
+PHASE_SLIP0 = 3  # slip on surface s with sign +1 / -1: PHASE_SLIP0 + 2 s + {0, 1}
 
 # event kinds
 EV_NONE = -1
@@ -94,6 +96,8 @@ EV_LIFTOFF = 3
 EV_CONE_POS = 4  # mu Fz - Fy reaches 0: stick force too far forward -> slip backward
 EV_CONE_NEG = 5  # mu Fz + Fy reaches 0 -> slip forward
 EV_SLIP_STOP = 6
+EV_RELEASE = 7  # a foot pressed against a face: the face force turns tensile
+EV_OVER = 8  # a foot pressed against a face reaches the top of the face
 MAX_FN = 4
 
 # status codes
@@ -173,8 +177,10 @@ def _phase_index(tb, gr, i, mode, slip, seg):
         return 0
     if mode == STICK:
         return 1
+    if mode == WALL:
+        return PHASE_WALL
     surf = gr.layout[i, GL_SURF + seg]
-    return 2 + 2 * surf + (0 if slip > 0 else 1)
+    return PHASE_SLIP0 + 2 * surf + (0 if slip > 0 else 1)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -319,11 +325,21 @@ def _w_at(tb, i, p, d, nt, weq, a, tau, w, wd):
 def _body_at(tb, gr, x, ix, i, n, mode, slip, body0, w0, w, wd, tau, mu):
     """Write the body (y, z, vy, vz) at phase time tau into x, modes from w/wd."""
     g = tb.scalars[i, T_GRAVITY]
-    if mode == FLIGHT:
-        x[i, X_Y] = body0[0] + body0[2] * tau
+    if mode == FLIGHT or mode == WALL:
         x[i, X_Z] = body0[1] + body0[3] * tau - 0.5 * g * tau * tau
-        x[i, X_VY] = body0[2]
         x[i, X_VZ] = body0[3] - g * tau
+        if mode == FLIGHT:
+            x[i, X_Y] = body0[0] + body0[2] * tau
+            x[i, X_VY] = body0[2]
+        else:
+            # foot pinned at the face y_f: y = y_f + ey.q (frictionless face, z free)
+            ey_q = 0.0
+            ey_qd = 0.0
+            for r in range(n):
+                ey_q += tb.modes[i, M_EY, r] * w[r]
+                ey_qd += tb.modes[i, M_EY, r] * w[n + r]
+            x[i, X_Y] = x[i, X_YF] + ey_q
+            x[i, X_VY] = ey_qd
         return
     h = gr.profile[i, G_HEIGHT, ix[i, I_SEG]]
     ez_q = 0.0
@@ -395,6 +411,32 @@ def _setup_events(tb, gr, x, ix, i, n, d, mode, slip, mu, kinds, cpoly, lw, ld):
             for r in range(n):
                 lw[nfn, r] = -tb.modes[i, M_EY, r]
             nfn += 1
+        return nfn
+    if mode == WALL:
+        side = ix[i, I_WALL]
+        h_here = gr.profile[i, G_HEIGHT, seg]
+        nxt = seg + 1 if side > 0 else seg - 1
+        kinds[nfn] = EV_TOUCHDOWN
+        cpoly[nfn, 0] = x[i, X_Z] - h_here
+        cpoly[nfn, 1] = x[i, X_VZ]
+        cpoly[nfn, 2] = -0.5 * g
+        for r in range(n):
+            lw[nfn, r] = -tb.modes[i, M_EZ, r]
+        nfn += 1
+        # the face pushes the foot away from it: Fy/M = ey.q'' has the sign -side; it is
+        # released when side * ey.q'' reaches 0 from below
+        kinds[nfn] = EV_RELEASE
+        for r in range(n):
+            ld[nfn, n + r] = -side * tb.modes[i, M_EY, r]
+        nfn += 1
+        # the foot slides up the face and reaches its top h_next
+        kinds[nfn] = EV_OVER
+        cpoly[nfn, 0] = gr.profile[i, G_HEIGHT, nxt] - x[i, X_Z]
+        cpoly[nfn, 1] = -x[i, X_VZ]
+        cpoly[nfn, 2] = 0.5 * g
+        for r in range(n):
+            lw[nfn, r] = tb.modes[i, M_EZ, r]
+        nfn += 1
         return nfn
     # stance: lift-off when the normal force per unit mass g + ez.q'' reaches 0
     kinds[nfn] = EV_LIFTOFF
@@ -776,6 +818,7 @@ def _touchdown(tb, gr, x, ix, i, n, stats):
     x[i, X_CYC_IMPACTS] += 1.0
     if not plastic:
         ix[i, I_MODE] = FLIGHT
+        ix[i, I_WALL] = 0
         return
     vfy, vfz = _foot_velocity(tb, x, i, n)
     if not sliding or abs(vfy) <= 1e-12 * (abs(x[i, X_VY]) + abs(x[i, X_VZ]) + 1e-9):
@@ -804,15 +847,23 @@ def _cross_boundary(tb, gr, x, ix, i, n, ahead, stats):
             return
         # face impact: horizontal impulse on a frictionless vertical face
         vfy, vfz = _foot_velocity(tb, x, i, n)
-        if (ahead and vfy <= 0.0) or ((not ahead) and vfy >= 0.0):
-            return
         cor = tb.surfaces[i, SF_COR, gr.layout[i, GL_SURF + nxt]]
         ke0 = _kinetic_energy(tb, x, i, n)
-        factor = 1.0 if cor * abs(vfy) < tb.scalars[i, T_V_STICK] else 1.0 + cor
+        # a foot that reaches the face without normal speed (the root search saw it
+        # accelerating into the face) is held by it: a plastic contact
+        into_face = vfy > 0.0 if ahead else vfy < 0.0
+        plastic = (not into_face) or cor * abs(vfy) < tb.scalars[i, T_V_STICK]
+        factor = 1.0 if plastic else 1.0 + cor
         py = -factor * vfy / tb.scalars[i, T_W + 0]
         _apply_impulse(tb, x, i, n, py, 0.0)
         stats[i, S_IMPACT_LOSS] += ke0 - _kinetic_energy(tb, x, i, n)
         stats[i, S_FACE_HITS] += 1.0
+        if plastic:
+            # the rebound cascade against the face has ended: the foot stays on the face
+            ix[i, I_MODE] = WALL
+            ix[i, I_WALL] = 1 if ahead else -1
+            x[i, X_YF] = yb
+            x[i, X_VY] = _dot_q(tb, M_EY, x, i, n, X_QD)  # foot y velocity exactly 0
         return
     # slipping foot
     if h_next < h_here:
@@ -835,7 +886,7 @@ def _cross_boundary(tb, gr, x, ix, i, n, ahead, stats):
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _slip_consistent(tb, gr, i, n, d, seg, sign, mu, vcmd, w, buf, buf2, buf3):
     """Can slip with ``sign`` start from rest (v_s = 0): Fz >= 0 and s v_s' >= 0?"""
-    p = 2 + 2 * gr.layout[i, GL_SURF + seg] + (0 if sign > 0 else 1)
+    p = PHASE_SLIP0 + 2 * gr.layout[i, GL_SURF + seg] + (0 if sign > 0 else 1)
     fz0, fz1, fz2, sz0, sz1, sz2, fy0, fy1, fy2, sy0, sy1, sy2 = _contact_force(
         tb, i, p, n, d, w, vcmd, buf, buf2, buf3
     )
@@ -864,9 +915,10 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
     the first consistent candidate is taken: flight if the free foot does not accelerate
     into the ground, slip with the sign the cone violation calls for (then the other
     sign) if its normal force is compressive and the foot accelerates in the slip
-    direction, and flight as the last resort. A sliding foot lifts off when its normal force turns tensile and is
-    pinned when its slip velocity reaches zero. Every sign test allows round-off and is
-    decided by the next derivative when the value is zero by construction
+    direction, and flight as the last resort. A sliding foot lifts off when its normal
+    force turns tensile and is pinned when its slip velocity reaches zero. Every sign
+    test allows round-off and is decided by the next derivative when the value is zero
+    by construction
     (:func:`_goes_negative`). With one leg mode flight is always consistent when stick
     needs tension (model.md 7); with several, slip can be the answer. No consistent mode
     (a Painleve paradox) is ``ERR_CONSISTENCY``. ``event`` is the kind of event that
@@ -878,6 +930,20 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
         mode = ix[i, I_MODE]
         if mode == FLIGHT:
             ix[i, I_WALL] = 0
+            return OK
+        if mode == WALL:
+            side = ix[i, I_WALL]
+            _pack_w(x, i, n, d, w)
+            fz0, fz1, fz2, sz0, sz1, sz2, fy0, fy1, fy2, sy0, sy1, sy2 = _contact_force(
+                tb, i, PHASE_WALL, n, d, w, vcmd, buf, buf2, buf3
+            )
+            # face force Fy/M = ey.q'' must have the sign -side (push the foot away)
+            if event == EV_RELEASE or _goes_negative(
+                -side * fy0, -side * fy1, -side * fy2, sy0, sy1, sy2
+            ):
+                ix[i, I_MODE] = FLIGHT
+                ix[i, I_WALL] = 0
+                return OK
             return OK
         seg = ix[i, I_SEG]
         mu = tb.surfaces[i, SF_MU, gr.layout[i, GL_SURF + seg]]
@@ -907,7 +973,8 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
         fz0, fz1, fz2, sz0, sz1, sz2, fy0, fy1, fy2, sy0, sy1, sy2 = _contact_force(
             tb, i, 1, n, d, w, vcmd, buf, buf2, buf3
         )
-        tensile = event == EV_LIFTOFF or _goes_negative(fz0, fz1, fz2, sz0, sz1, sz2)
+        at_liftoff = event == EV_LIFTOFF
+        tensile = at_liftoff or _goes_negative(fz0, fz1, fz2, sz0, sz1, sz2)
         wall = ix[i, I_WALL]
         slide_back = event == EV_CONE_POS
         slide_fwd = event == EV_CONE_NEG
@@ -927,11 +994,22 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
             )
         if not (tensile or slide_back or slide_fwd):
             return OK
-        # free foot: height 0, velocity 0, acceleration -(g + ez.q''_flight)
-        fl0, fl1, fl2, fs0, fs1, fs2, _a, _b, _c, _d, _e, _f = _contact_force(
-            tb, i, 0, n, d, w, vcmd, buf, buf2, buf3
-        )
-        flight_ok = not _goes_negative(-fl0, -fl1, -fl2, fs0, fs1, fs2)
+        # Free foot: height 0, velocity 0 and acceleration a_free = -W F_stick (the stick
+        # force is what holds the foot still, a_free + W F = 0). At a lift-off found by
+        # the root search the normal force is zero up to the search's residual, which
+        # must not decide the sign: it is set to zero then (model.md 7 gives
+        # a_free_z = M g e_y^2 / m > 0 for one mode; for e_y = 0 the jerk decides).
+        wzy = tb.scalars[i, T_W + 2]
+        wzz = tb.scalars[i, T_W + 3]
+        big_m = tb.scalars[i, T_MASS]
+        fz_res = 0.0 if at_liftoff else fz0
+        fl0 = -big_m * (wzy * fy0 + wzz * fz_res)
+        fl1 = -big_m * (wzy * fy1 + wzz * fz1)
+        fl2 = -big_m * (wzy * fy2 + wzz * fz2)
+        fs0 = big_m * (abs(wzy) * sy0 + wzz * sz0)
+        fs1 = big_m * (abs(wzy) * sy1 + wzz * sz1)
+        fs2 = big_m * (abs(wzy) * sy2 + wzz * sz2)
+        flight_ok = not _goes_negative(fl0, fl1, fl2, fs0, fs1, fs2)
         if tensile and flight_ok:
             ix[i, I_MODE] = FLIGHT
             ix[i, I_WALL] = 0
@@ -1285,7 +1363,7 @@ def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc
         # move the state to the end of the piece
         _unpack_w(x, i, n, d, w, vcmd)
         _body_at(tb, gr, x, ix, i, n, mode, slip, body0, w0, w, wd, t_event, mu)
-        if mode == FLIGHT:
+        if mode == FLIGHT or mode == WALL:
             stats[i, S_AIRBORNE] += t_event
             x[i, X_CYC_AIR] += t_event
         elif mode == SLIP:
@@ -1321,6 +1399,11 @@ def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc
         elif kind == EV_LIFTOFF and mode == SLIP:
             ix[i, I_MODE] = FLIGHT
             stats[i, S_LIFTOFFS] += 1.0
+        elif kind == EV_OVER:
+            # the foot pressed against the face reached its top: it is over the next segment
+            ix[i, I_SEG] = seg + 1 if ix[i, I_WALL] > 0 else seg - 1
+            ix[i, I_MODE] = FLIGHT
+            ix[i, I_WALL] = 0
         elif kind == EV_SLIP_STOP:
             _enter_stick(tb, gr, x, ix, i, n)
         # stick lift-off and cone events: the consistency step picks flight or slip
@@ -1429,7 +1512,7 @@ def _close_cycle(x, i, stats, cyc):
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _leg_at_rest(tb, gr, x, ix, i, n, d, vcmd_before, w, buf):
     """model.md 10: in stance and the leg's deviation energy below 0.05^2 of reference."""
-    if ix[i, I_MODE] == FLIGHT:
+    if ix[i, I_MODE] != STICK and ix[i, I_MODE] != SLIP:
         return False
     _pack_w(x, i, n, d, w)
     for r in range(d):

@@ -65,9 +65,36 @@ def mems() -> Robot:
     )
 
 
+def biped() -> Robot:
+    """The calibrated two-leg robot (default of MilliGait-v0).
+
+    Table 2's robot (0.49 g, mode 1 at 923 Hz, zeta 0.12, 10 deg, mass ratio 0.30) plus a
+    second, nearly horizontal leg mode and Coulomb friction (``families.two_mode_biped``),
+    fitted by ``python -m milligym.calibrate --family biped --generations 24
+    --population 32 --seeds 12 --window-s 2.0 --start <first fit> --initial-spread 0.08
+    --rng 1`` to the paper's experimental numbers (``data/paper_biped.json``): jump
+    ~1.3 mm at 2 Hz/160 V, 4.2 mm/s at 5 Hz/160 V, 33.4 +/- 4.5 mm/s at 200 Hz/100 V,
+    hop -> run transition at 15-20 Hz, jumps <= 1 mm above a few hundred Hz, top speed
+    ~34 mm/s, hopping cheaper per metre than running. Fit report with residuals:
+    ``docs/calibration/fit_biped.md`` (J = 0.225).
+    """
+    from milligym.physics.families import two_mode_biped
+
+    return two_mode_biped(
+        mode2_mass_ratio=0.126077,
+        mode2_pinned_hz=222.737,
+        mode2_zeta=0.0202653,
+        mode2_gain_ratio=0.0561121,
+        mode2_angle_deg=-2.72827,
+        friction=0.237577,
+        mode1_gain_scale=0.89004,
+    )
+
+
 PRESETS: dict[str, Callable[[], Robot]] = {
     "table2": table2,
     "mems": mems,
+    "biped": biped,
 }
 
 

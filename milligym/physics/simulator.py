@@ -99,14 +99,16 @@ class SimulationResult:
         return self.max_com_height_m / self.robot.groups(self.voltage_v).z_eq_m
 
 
-def cost_of_transport(mass_kg: float, gravity: float, speed_mps: float, power_w: float) -> float:
+def cost_of_transport(mass_kg, gravity, speed_mps, power_w):
     """Paper eq. 21: eta = M g v / (2 n_PZT P), with ``power_w`` = n_PZT P (all PZTs).
 
     The factor 2 is the paper's; see docs for how the energy convention changes eta.
+    Works on scalars and arrays; zero power gives eta = 0.
     """
-    if power_w <= 0.0:
-        return 0.0
-    return mass_kg * gravity * speed_mps / (2.0 * power_w)
+    power = np.asarray(power_w, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        eta = np.where(power > 0.0, mass_kg * gravity * np.asarray(speed_mps) / (2.0 * power), 0.0)
+    return float(eta) if eta.ndim == 0 else eta
 
 
 def period_stats(row: np.ndarray) -> PeriodStats:

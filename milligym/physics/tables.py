@@ -34,9 +34,12 @@ PHASE_FLIGHT = 0
 PHASE_STICK = 1
 
 
+PHASE_WALL = 2
+
+
 def slip_phase(surface_index: int, slip_sign: int) -> int:
     """Phase index of slip on ``surface_index`` with slip sign ``+1`` or ``-1``."""
-    return 2 + 2 * surface_index + (0 if slip_sign > 0 else 1)
+    return K.PHASE_SLIP0 + 2 * surface_index + (0 if slip_sign > 0 else 1)
 
 
 class LaneTables(NamedTuple):
@@ -45,7 +48,7 @@ class LaneTables(NamedTuple):
     The row constants that index them live in :mod:`milligym.physics.kernels` (``T_*``,
     ``M_*``, ``SF_*``, ``PH_*``, ``EG_*``, ``C_*``). Few arrays keep the jitted calls
     cheap: every array passed to a jitted helper costs argument copies and, with NRT,
-    reference counting. Shapes use ``NM = N_MODES_MAX``, ``S`` surfaces, ``P = 2 + 2 S``
+    reference counting. Shapes use ``NM = N_MODES_MAX``, ``S`` surfaces, ``P = 3 + 2 S``
     phases and ``D`` the largest internal dimension in the batch. SI units.
     """
 
@@ -70,7 +73,7 @@ def internal_dim(robot: Robot) -> int:
 
 def allocate_tables(n_lanes: int, dim: int, n_surfaces: int) -> LaneTables:
     """Zeroed tables for ``n_lanes`` lanes of internal dimension <= ``dim``."""
-    p = 2 + 2 * n_surfaces
+    p = K.PHASE_SLIP0 + 2 * n_surfaces
     return LaneTables(
         scalars=np.zeros((n_lanes, K.NSCALAR)),
         modes=np.zeros((n_lanes, K.NMODEROW, N_MODES_MAX)),
@@ -165,6 +168,8 @@ def fill_lane(tables: LaneTables, lane: int, robot: Robot, surfaces: Sequence[Su
     phases: list[tuple[int, np.ndarray, np.ndarray, str]] = [
         (PHASE_FLIGHT, np.diag(m), np.zeros(n), "flight"),
         (PHASE_STICK, stance, ez.copy(), "stick stance"),
+        # foot pressed against a vertical frictionless face: y_foot fixed, z free
+        (PHASE_WALL, np.diag(m) + big_m * np.outer(ey, ey), np.zeros(n), "wall contact"),
     ]
     for s_idx, surface in enumerate(surfaces):
         mu = surface.friction
@@ -206,7 +211,9 @@ def fill_lane(tables: LaneTables, lane: int, robot: Robot, surfaces: Sequence[Su
         # flight and stick are passive (damped) systems; slip may flutter (friction can
         # feed energy into the modes), which the kernels handle, so only those two
         # must be stable
-        if p in (PHASE_FLIGHT, PHASE_STICK) and np.max(lam.real) > 1e-9 * np.max(np.abs(lam)):
+        if p in (PHASE_FLIGHT, PHASE_STICK, PHASE_WALL) and np.max(lam.real) > 1e-9 * np.max(
+            np.abs(lam)
+        ):
             raise ValueError(
                 f"robot {robot.name!r}: {label} dynamics are unstable (eigenvalue "
                 f"{lam[np.argmax(lam.real)]:.4g} 1/s); check damping and friction"

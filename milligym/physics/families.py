@@ -1,0 +1,132 @@
+"""Parameterised robot families: the free parameters that calibration fits.
+
+A family is a function of named, physically meaningful parameters returning a
+:class:`Robot`; ``FAMILIES`` pairs it with the bounds of each parameter and the shipped
+dataset it is fitted to. The calibrated presets (``presets.py``) are family members at
+the fitted values, so a refit only changes numbers, never code.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from milligym.physics.presets import table2
+from milligym.physics.robot import LegMode, Robot
+from milligym.physics.terrain import Surface
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """A free parameter of a family: bounds, log scaling, and a default (start)."""
+
+    name: str
+    low: float
+    high: float
+    default: float
+    log: bool = False
+
+    def __post_init__(self) -> None:
+        if not (self.low < self.high):
+            raise ValueError(f"parameter {self.name}: low={self.low} must be < high={self.high}")
+        if not (self.low <= self.default <= self.high):
+            raise ValueError(
+                f"parameter {self.name}: default {self.default} outside [{self.low}, {self.high}]"
+            )
+        if self.log and self.low <= 0:
+            raise ValueError(f"parameter {self.name}: log scaling needs low > 0")
+
+    def to_unit(self, value: float) -> float:
+        if self.log:
+            return (math.log(value) - math.log(self.low)) / (
+                math.log(self.high) - math.log(self.low)
+            )
+        return (value - self.low) / (self.high - self.low)
+
+    def from_unit(self, u: float) -> float:
+        u = min(max(u, 0.0), 1.0)
+        if self.log:
+            return math.exp(math.log(self.low) + u * (math.log(self.high) - math.log(self.low)))
+        return self.low + u * (self.high - self.low)
+
+
+def _mode_from_pinned(
+    mass_kg: float,
+    mass_ratio: float,
+    pinned_hz: float,
+    zeta: float,
+    gain_npv: float,
+    angle_deg: float,
+) -> LegMode:
+    """A leg mode whose pinned-foot frequency alone would be ``pinned_hz``.
+
+    ``angle_deg`` is the foot direction measured from horizontal: e = (cos a, sin a),
+    so 90 deg is the vertical mode of model.md and -10 deg points 10 deg below
+    horizontal. Stiffness k = (m + M |e|^2) (2 pi f_pinned)^2, damping ratio of the
+    free (flight) mode ``zeta``.
+    """
+    a = math.radians(angle_deg)
+    m = mass_ratio * mass_kg
+    k = (m + mass_kg) * (2.0 * math.pi * pinned_hz) ** 2
+    return LegMode(m, k, 2.0 * zeta * math.sqrt(k * m), gain_npv, (math.cos(a), math.sin(a)))
+
+
+def two_mode_biped(
+    *,
+    mode2_mass_ratio: float = 0.08,
+    mode2_pinned_hz: float = 200.0,
+    mode2_zeta: float = 0.05,
+    mode2_gain_ratio: float = 0.2,
+    mode2_angle_deg: float = -10.0,
+    friction: float = 0.5,
+    mode1_gain_scale: float = 1.0,
+    actuator_tau_s: float = 0.0,
+) -> Robot:
+    """Table 2's robot plus a second, mostly horizontal leg mode and Coulomb friction.
+
+    Mode 1 is Table 2's (923 Hz, zeta 0.12, 10 deg, mass ratio 0.30), its gain scaled by
+    ``mode1_gain_scale`` to refit the jump. Mode 2 has modal mass ``mode2_mass_ratio`` M,
+    pinned frequency ``mode2_pinned_hz``, damping ratio ``mode2_zeta``, gain
+    ``mode2_gain_ratio`` times mode 1's (a negative ratio drives it in antiphase) and
+    foot direction ``mode2_angle_deg`` from horizontal. Friction ``friction`` acts in
+    stance and at impacts.
+    """
+    base = table2()
+    m1 = base.modes[0]
+    mode1 = LegMode(
+        m1.modal_mass_kg,
+        m1.stiffness_npm,
+        m1.damping_nspm,
+        m1.gain_npv * mode1_gain_scale,
+        m1.direction,
+    )
+    mode2 = _mode_from_pinned(
+        base.mass_kg,
+        mode2_mass_ratio,
+        mode2_pinned_hz,
+        mode2_zeta,
+        m1.gain_npv * mode2_gain_ratio,
+        mode2_angle_deg,
+    )
+    return base.replace(
+        name="biped",
+        modes=(mode1, mode2),
+        surface=Surface(cor=base.surface.cor, friction=friction, name="wood"),
+        actuator_tau_s=actuator_tau_s,
+        source="two_mode_biped family (milligym.physics.families)",
+    )
+
+
+BIPED_PARAMETERS = (
+    Parameter("mode2_mass_ratio", 0.02, 0.3, 0.08, log=True),
+    Parameter("mode2_pinned_hz", 120.0, 400.0, 200.0, log=True),
+    Parameter("mode2_zeta", 0.02, 0.3, 0.05, log=True),
+    Parameter("mode2_gain_ratio", -0.6, 0.6, 0.2),
+    Parameter("mode2_angle_deg", -35.0, 35.0, -10.0),
+    Parameter("friction", 0.2, 1.2, 0.5, log=True),
+    Parameter("mode1_gain_scale", 0.7, 1.3, 1.0),
+)
+
+FAMILIES = {
+    "biped": (two_mode_biped, BIPED_PARAMETERS, "paper_biped"),
+}
