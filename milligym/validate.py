@@ -59,15 +59,18 @@ from milligym.physics.gait import HOP, IRREGULAR, RUN, STAND, classify
 from milligym.physics.simulator import averaging_window, cost_of_transport
 
 __all__ = [
+    "REASONS",
     "VALIDATORS",
     "Check",
     "Context",
     "Ensemble",
+    "Integrity",
     "Section",
     "Settings",
     "build_parser",
     "default_robots",
     "main",
+    "run_lanes",
     "run_validation",
 ]
 
@@ -391,8 +394,10 @@ class Integrity:
     """Kernel health counters summed over every lane a validation run simulated.
 
     ``ke_gain`` (impacts that increased kinetic energy) and ``cone_fail`` (no-slip impacts
-    whose sticking impulse would pull) should stay 0 (kernels.S_KE_GAIN, S_CONE_FAIL);
-    ``max_events_half`` is the largest event count inside one half period.
+    whose sticking impulse would pull) should stay 0 (kernels.S_KE_GAIN, S_CONE_FAIL;
+    model.md 7); ``max_events_half`` is the largest event count inside one half period.
+    ``failures`` counts failed lanes per "robot: error" and ``examples`` keeps the first
+    full message of each.
     """
 
     lanes: int = 0
@@ -400,18 +405,45 @@ class Integrity:
     ke_gain: int = 0
     cone_fail: int = 0
     max_events_half: int = 0
-    messages: list[str] = field(default_factory=list)
+    failures: dict[str, int] = field(default_factory=dict)
+    examples: dict[str, str] = field(default_factory=dict)
+    impacts_by: dict[str, int] = field(default_factory=dict)
+    cone_by: dict[str, int] = field(default_factory=dict)
 
-    def add(self, stats: np.ndarray) -> None:
+    def add(self, stats: np.ndarray, names: Sequence[str]) -> None:
+        """Add the counters of one advance() call (``names``: robot name of each row)."""
         rows = np.atleast_2d(stats)
         self.ke_gain += int(np.sum(rows[:, K.S_KE_GAIN]))
         self.cone_fail += int(np.sum(rows[:, K.S_CONE_FAIL]))
         self.max_events_half = max(self.max_events_half, int(np.max(rows[:, K.S_MAX_EVENTS_HALF])))
+        for name, row in zip(names, rows):
+            key = robot_family(name)
+            self.impacts_by[key] = self.impacts_by.get(key, 0) + int(row[K.S_IMPACTS])
+            self.cone_by[key] = self.cone_by.get(key, 0) + int(row[K.S_CONE_FAIL])
 
-    def fail(self, message: str) -> None:
+    def fail(self, robot: str, where: str, error: Exception) -> None:
+        """Count one failed lane of ``robot`` (``where``: the drive, for the example)."""
         self.failed += 1
-        if len(self.messages) < 5:
-            self.messages.append(message)
+        text = str(error)
+        kind = text.split("): ", 1)[-1].split("; state", 1)[0]
+        key = f"{robot_family(robot)}: {kind}"
+        self.failures[key] = self.failures.get(key, 0) + 1
+        self.examples.setdefault(key, f"{where}: {text}")
+
+
+def robot_family(name: str) -> str:
+    """Group label of a robot name in the kernel-health tables."""
+    if name.startswith("fig6-7 "):
+        return name.rsplit(" R", 1)[0]
+    return name
+
+
+def _family_order(item: tuple[str, int]) -> tuple[str, float]:
+    """Sort key for (family, value) items: by name, the Figs. 6-7 groups by angle."""
+    key = item[0]
+    if key.startswith("fig6-7 phi="):
+        return ("~", float(key.split("=", 1)[1]))
+    return (key, 0.0)
 
 
 def run_lanes(
@@ -454,9 +486,9 @@ def run_lanes(
                 try:
                     out[lane] = _advance(robots, one, f, v, transient, window, False, health)[0]
                 except SimulationError as error:
-                    text = f"{robots[lane].name} at {f[lane]:g} Hz, {v[lane]:g} V: {error}"
-                    health.fail(text)
-                    print(f"    lane failed: {text}", flush=True)
+                    where = f"{f[lane]:g} Hz, {v[lane]:g} V"
+                    health.fail(robots[lane].name, where, error)
+                    print(f"    lane failed ({robots[lane].name}, {where}): {error}", flush=True)
         bar.update(len(idx))
     bar.close()
     health.lanes += n
@@ -465,9 +497,10 @@ def run_lanes(
 
 def _advance(robots, idx, f, v, transient, window, parallel, health: Integrity) -> np.ndarray:
     sim = BatchSimulator([robots[i] for i in idx], parallel=parallel)
-    health.add(sim.advance(f[idx], v[idx], transient[idx]))
+    names = [robots[i].name for i in idx]
+    health.add(sim.advance(f[idx], v[idx], transient[idx]), names)
     stats = sim.advance(f[idx], v[idx], window[idx]).copy()
-    health.add(stats)
+    health.add(stats, names)
     return stats
 
 
@@ -601,6 +634,7 @@ def number_check(
     else:
         tol_text = f"±{tol_abs:.3g}{u}"
     passed = bool(math.isfinite(model) and abs(model - paper) <= tol_abs)
+    cited = _known(reasons)
     parts = [note] if note else []
     if not passed:
         parts.append(miss_text(model, paper, unit))
@@ -614,7 +648,7 @@ def number_check(
         passed,
         " ".join(parts),
         robot,
-        () if passed else _known(reasons),
+        () if passed else cited,
     )
 
 
@@ -634,6 +668,7 @@ def range_check(
 ) -> Check:
     """PASS if ``low <= model <= high``."""
     passed = bool(math.isfinite(model) and low <= model <= high)
+    cited = _known(reasons)
     parts = [note] if note else []
     if not passed:
         if not math.isfinite(model):
@@ -654,7 +689,7 @@ def range_check(
         passed,
         " ".join(parts),
         robot,
-        () if passed else _known(reasons),
+        () if passed else cited,
     )
 
 
@@ -737,12 +772,32 @@ def transition_numbers(ens: Ensemble) -> tuple[float, float, float, float]:
     return nominal, half, float(np.nanmin(per_seed)), float(np.nanmax(per_seed))
 
 
+def robot_summary(robot: Robot) -> str:
+    """The preset as simulated: ``Robot.describe()`` plus the derived scales per voltage."""
+    mode = robot.modes[0]
+    m_s = mode.modal_mass_kg + robot.mass_kg * (mode.direction[0] ** 2 + mode.direction[1] ** 2)
+    f_s = math.sqrt(mode.stiffness_npm / m_s) / (2.0 * math.pi)
+    volts = [v for v in (20.0, 100.0, 120.0, 160.0, 200.0) if v <= robot.max_voltage_v]
+    scales = "; ".join(
+        f"{v:g} V: z_eq = {robot.groups(v).z_eq_m * 1e6:.1f} um, Phi_u = "
+        f"{robot.groups(v).phi_u:.4g}, Phi_g = {robot.groups(v).phi_g:.4g}"
+        for v in volts
+        if robot.groups(v).z_eq_m > 0
+    )
+    return (
+        f"Preset as simulated (source: {robot.source or 'n/a'}):\n\n"
+        f"```\n{robot.describe()}\n```\n\n"
+        f"Stance (pinned-foot) natural frequency f_s = {f_s:.0f} Hz. Scales: {scales}."
+    )
+
+
 def two_leg_checks(ctx: Context, name: str) -> Section:
     """Figs. 4, 9-11 and the Sec. 5.2 numbers of the 2-leg robot."""
     robot = get_robot(name)
     s = ctx.settings
     sec = Section(f"{name}: gaits, jumps and speeds (Secs. 4, 5.2; Figs. 4, 9-11)", name)
     f_n = robot.modes[0].natural_frequency_hz
+    sec.text = robot_summary(robot)
 
     # Fig. 9: jump at 2 Hz, 160 V
     p2 = ctx.point(robot, 2.0, 160.0, f"{name} 2 Hz/160 V")
@@ -948,7 +1003,7 @@ def energy_checks(ctx: Context, name: str) -> Section:
     sec = Section(f"{name}: energy and cost of transport (Secs. 6.1-6.2, Table 1)", name)
     sec.text = REASONS["energy"]
     for convention in ("bipolar", "literal"):
-        robot = base.replace(energy_convention=convention)
+        robot = base.replace(energy_convention=convention, name=f"{name}[{convention}]")
         tag = f"[{convention}]"
         # 3.2 uJ per switch at 20 V
         p = ctx.point(robot, 2.0, 20.0, f"{name} 2 Hz/20 V {convention}")
@@ -1104,7 +1159,7 @@ def parametric_study(ctx: Context, name: str) -> Section:
                 mass_kg=base.mass_kg,
                 at_voltage_v=volts,
                 cor=g.cor,
-                name=f"R{ratio:g}-phi{angle:g}",
+                name=f"fig6-7 phi={angle:g} R{ratio:g}",
                 max_voltage_v=base.max_voltage_v,
                 capacitance_f=base.capacitance_f,
             )
@@ -1155,7 +1210,7 @@ def parametric_study(ctx: Context, name: str) -> Section:
         try:
             res = simulate(robots[i, j], float(band[best]), volts, s.duration_s, record=True)
         except SimulationError as error:
-            ctx.integrity.fail(f"{robots[i, j].name} at {band[best]:g} Hz (eq. 18): {error}")
+            ctx.integrity.fail(robots[i, j].name, f"{band[best]:g} Hz (eq. 18)", error)
             continue
         psi_y_max[i, j] = res.max_speed_mps / scale
     sec.figures.append(plot_fig6_7(ctx, name, angles, ratios, psi_z, psi_y, psi_y_max, g))
@@ -1237,10 +1292,14 @@ def sensitivity_section(ctx: Context, name: str) -> Section:
         (
             "frictionless impacts (mu_imp = 0)",
             base.replace(
-                surface=Surface(cor=base.surface.cor, friction=math.inf, impact_friction=0.0)
+                surface=Surface(cor=base.surface.cor, friction=math.inf, impact_friction=0.0),
+                name=f"{name} frictionless impacts",
             ),
         ),
-        ("CoR 0.3 (paper: CoR may be over-estimated)", base.replace(surface=Surface(cor=0.3))),
+        (
+            "CoR 0.3 (paper: CoR may be over-estimated)",
+            base.replace(surface=Surface(cor=0.3), name=f"{name} CoR 0.3"),
+        ),
     ]
     g = base.groups()
     variants.append(
@@ -1256,7 +1315,7 @@ def sensitivity_section(ctx: Context, name: str) -> Section:
                 at_voltage_v=g.voltage_v,
                 cor=g.cor,
                 decomposition="unit",
-                name=f"{name}-unit",
+                name=f"{name} unit mode vector",
                 max_voltage_v=base.max_voltage_v,
             ),
         )
@@ -1290,6 +1349,7 @@ def mems_checks(ctx: Context, name: str) -> Section:
     s = ctx.settings
     volts = 20.0
     sec = Section(f"{name}: scaled-down MEMS robot at 20 V (Sec. 6.3, Fig. 15)", name)
+    sec.text = robot_summary(robot)
     freqs = np.arange(1.0, 10.0 + 1e-9, max(0.5, s.transition_step_hz))
     ens = ctx.ensemble(robot, freqs, volts, s.n_seeds, f"{name} 1-10 Hz/20 V")
     hop = ens.gait[:, 0] == HOP
@@ -1842,8 +1902,9 @@ def render_markdown(
         f"- Result: **{n_pass} PASS, {n_fail} FAIL**, {n_info} informational",
         f"- Kernel health over {integrity.lanes} simulated lanes: {integrity.failed} failed "
         f"(SimulationError), {integrity.ke_gain} impacts that gained kinetic energy, "
-        f"{integrity.cone_fail} no-slip impacts needing a pulling impulse (both should be "
-        f"0), at most {integrity.max_events_half} events in one half period",
+        f"{integrity.cone_fail} no-slip impacts whose sticking impulse would pull (model.md "
+        f"7 says both stay 0), at most {integrity.max_events_half} events in one half "
+        "period (details under 'Kernel health')",
         "",
         "Generated by `milligym/validate.py`; do not edit by hand. Nothing in the model is "
         "fitted to these numbers: every row uses the presets as they are.",
@@ -1868,9 +1929,6 @@ def render_markdown(
         "- Energy conventions (model.md 11.3): 'bipolar' charges 1/2 C (dV)^2 per switch of "
         "the ±V square wave (dV = 2V); 'literal' is eq. 20, 1/2 C V^2 per switch.",
     ]
-    if integrity.messages:
-        lines += ["", "Failed lanes (statistics set to NaN, excluded from means):", ""]
-        lines += [f"- `{_cell(m)[:400]}`" for m in integrity.messages]
     if settings.quick:
         lines += [
             "",
@@ -1924,6 +1982,29 @@ def render_markdown(
                 f"*{figure.caption}*",
                 "",
             ]
+    lines += ["", "## Kernel health", ""]
+    lines.append(
+        "Counters summed over every simulated lane (transient and window). Failed lanes "
+        "(`SimulationError`) get NaN statistics and are left out of every mean, maximum and "
+        "gait share above. A no-slip impact whose sticking impulse would need a negative "
+        "normal component (`S_CONE_FAIL`) is resolved by the kernel with a frictionless "
+        "impulse."
+    )
+    if integrity.impacts_by:
+        lines += [
+            "",
+            "| robot (group) | impacts | no-slip impacts whose sticking impulse would pull |",
+            "|---|---|---|",
+        ]
+        for key, impacts in sorted(integrity.impacts_by.items(), key=_family_order):
+            cone = integrity.cone_by.get(key, 0)
+            rate = f" (1 in {impacts / cone:.0f})" if cone else ""
+            lines.append(f"| {_cell(key)} | {impacts} | {cone}{rate} |")
+    if integrity.failures:
+        lines += ["", "| robot: error | failed lanes | first example |", "|---|---|---|"]
+        for key, count in sorted(integrity.failures.items(), key=lambda kv: -kv[1]):
+            example = _cell(integrity.examples[key])[:500]
+            lines.append(f"| {_cell(key)} | {count} | `{example}` |")
     return "\n".join(lines).rstrip() + "\n"
 
 
@@ -1947,7 +2028,7 @@ def run_validation(
                     sections.append(fn(ctx, name))
                 except SimulationError as error:
                     # a single simulate() call (a trajectory figure) failed: report, go on
-                    ctx.integrity.fail(f"{name} {fn.__name__}: {error}")
+                    ctx.integrity.fail(name, fn.__name__, error)
                     sections.append(
                         Section(
                             f"{name}: {fn.__name__} could not run",
