@@ -21,6 +21,21 @@ from milligym.physics import (
     simulate,
 )
 
+
+def _register() -> None:
+    from gymnasium.envs.registration import register, registry
+
+    if "MilliGait-v0" not in registry:
+        register(
+            id="MilliGait-v0",
+            entry_point="milligym.envs.milli_gait:MilliGaitEnv",
+            vector_entry_point="milligym.envs.vector:MilliGaitVectorEnv",
+            max_episode_steps=24,
+        )
+
+
+_register()
+
 __all__ = [
     "GAITS",
     "LegMode",

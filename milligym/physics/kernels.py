@@ -1015,6 +1015,20 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
             ix[i, I_WALL] = 0
             stats[i, S_LIFTOFFS] += 1.0
             return OK
+        if tensile and wall != 0:
+            # a foot in the corner of a step: the ground lets go but the face can keep
+            # pushing it (frictionless, z free). Needs the face force pointing away from
+            # the face and the foot not accelerating into the ground.
+            wz0, wz1, wz2, wzs0, wzs1, wzs2, wy0, wy1, wy2, wys0, wys1, wys2 = _contact_force(
+                tb, i, PHASE_WALL, n, d, w, vcmd, buf, buf2, buf3
+            )
+            pushes = not _goes_negative(-wall * wy0, -wall * wy1, -wall * wy2, wys0, wys1, wys2)
+            rises = not _goes_negative(0.0 if at_liftoff else -wz0, -wz1, -wz2, wzs0, wzs1, wzs2)
+            if pushes and rises:
+                ix[i, I_MODE] = WALL
+                x[i, X_YF] = x[i, X_Y] - _dot_q(tb, M_EY, x, i, n, X_Q)
+                stats[i, S_LIFTOFFS] += 1.0
+                return OK
         if not math.isinf(mu):
             first = -1 if slide_back else 1
             for attempt in range(2):

@@ -1,0 +1,117 @@
+"""Side view of the robot on its course, drawn with Pillow (no display needed)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from PIL import Image, ImageDraw
+
+from milligym.physics import kernels as K
+
+WIDTH, HEIGHT = 640, 240
+PX_PER_MM = 14.0  # same scale on both axes
+GROUND_ROW = 190  # pixel row of z = 0
+LEG_LENGTH_MM = 2.0  # drawn leg length (the lumped model has no leg geometry)
+COLOURS = {
+    "sky": (246, 248, 252),
+    "ground": (150, 120, 90),
+    "metal": (150, 160, 175),
+    "obstacle": (110, 80, 60),
+    "body": (40, 90, 160),
+    "leg": (30, 30, 30),
+    "goal": (40, 160, 60),
+    "text": (20, 20, 20),
+    "foot": (200, 60, 40),
+}
+
+
+class Renderer:
+    """Draws one lane of a :class:`~milligym.envs.task.GaitTask` as an RGB array."""
+
+    def __init__(self, width: int = WIDTH, height: int = HEIGHT) -> None:
+        self.width, self.height = width, height
+        self._figure = None
+
+    def draw(self, task, lane: int, info: dict[str, Any]) -> np.ndarray:
+        x = task.sim.x[lane]
+        robot = task.lane_robots[lane]
+        n = len(robot.modes)
+        ey = task.sim._tables.modes[lane, K.M_EY, :n]
+        ez = task.sim._tables.modes[lane, K.M_EZ, :n]
+        q = x[K.X_Q : K.X_Q + n]
+        y0 = task.start_y[lane]
+        com_y = (x[K.X_Y] - y0) * 1e3
+        com_z = x[K.X_Z] * 1e3
+        foot_y = (x[K.X_Y] - float(ey @ q) - y0) * 1e3
+        foot_z = (x[K.X_Z] - float(ez @ q)) * 1e3
+        view_left = com_y - 0.35 * self.width / PX_PER_MM
+
+        def px(y_mm: float, z_mm: float) -> tuple[float, float]:
+            return ((y_mm - view_left) * PX_PER_MM, GROUND_ROW - z_mm * PX_PER_MM)
+
+        image = Image.new("RGB", (self.width, self.height), COLOURS["sky"])
+        draw = ImageDraw.Draw(image)
+        ground = task.sim._ground
+        n_seg = int(ground.layout[lane, K.GL_NSEG])
+        starts = ground.profile[lane, K.G_START, :n_seg]
+        heights = ground.profile[lane, K.G_HEIGHT, :n_seg]
+        surf_names = [s.name for s in task.sim.terrains[lane].surfaces]
+        for k in range(n_seg):
+            a = -1e3 if k == 0 else (starts[k] - y0) * 1e3
+            b = 1e3 if k + 1 >= n_seg else (starts[k + 1] - y0) * 1e3
+            h = heights[k] * 1e3
+            surf = surf_names[int(ground.layout[lane, K.GL_SURF + k])]
+            colour = COLOURS["metal"] if surf == "metal" else COLOURS["ground"]
+            if h > 0.3:
+                colour = COLOURS["obstacle"]
+            x0, y_top = px(a, h)
+            x1, _ = px(b, h)
+            if x1 < 0 or x0 > self.width:
+                continue
+            draw.rectangle([max(x0, -1), y_top, min(x1, self.width + 1), self.height], fill=colour)
+        goal_x, _ = px(task.courses[lane].goal_m * 1e3, 0.0)
+        if 0 <= goal_x <= self.width:
+            draw.line([goal_x, 20, goal_x, GROUND_ROW], fill=COLOURS["goal"], width=3)
+        # body: a box of the robot's length and height above the legs
+        half = 0.5 * robot.body_length_m * 1e3
+        bottom = com_z + LEG_LENGTH_MM
+        top = bottom + robot.body_height_m * 1e3
+        bx0, by1 = px(com_y - half, bottom)
+        bx1, by0 = px(com_y + half, top)
+        draw.rectangle([bx0, by0, bx1, by1], fill=COLOURS["body"])
+        # two legs from the body bottom to the (common) foot position, offset in y
+        for offset in (-0.6 * half, 0.6 * half):
+            hip = px(com_y + offset, bottom)
+            foot = px(foot_y + offset, foot_z)
+            draw.line([hip, foot], fill=COLOURS["leg"], width=3)
+            draw.ellipse([foot[0] - 3, foot[1] - 3, foot[0] + 3, foot[1] + 3], fill=COLOURS["foot"])
+        hud = (
+            f"t {x[K.X_T]:5.2f} s   f {info.get('frequency_hz', 0.0):6.1f} Hz   "
+            f"V {info.get('voltage_v', 0.0):5.1f} V   gait {info.get('gait', '-')}\n"
+            f"progress {com_y:6.1f} / {task.courses[lane].goal_m * 1e3:.0f} mm   "
+            f"energy {task.energy_total[lane] * 1e3:7.2f} mJ   course {task.courses[lane].name}"
+        )
+        draw.multiline_text((8, 6), hud, fill=COLOURS["text"])
+        return np.asarray(image, dtype=np.uint8)
+
+    def show(self, frame: np.ndarray) -> None:
+        """Display a frame in a window (``render_mode="human"``; needs a display)."""
+        import matplotlib.pyplot as plt
+
+        if self._figure is None:
+            plt.ion()
+            self._figure = plt.figure(figsize=(self.width / 100, self.height / 100))
+            self._axes_image = plt.imshow(frame)
+            plt.axis("off")
+        else:
+            self._axes_image.set_data(frame)
+        self._figure.canvas.draw_idle()
+        plt.pause(0.001)
+
+    def close(self) -> None:
+        if self._figure is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._figure)
+            self._figure = None
