@@ -530,7 +530,7 @@ def _event_coefficients(tb, i, p, d, nt, nfn, cpoly, lw, ld, weq, a, w0, wd0, wd
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _first_root(c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_lam):
+def _first_root(c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_lam, t_begin):
     """First t in [0, horizon] where F reaches 0 from above, or -1 (none), -2 (failed).
 
     ``F(t) = c0 + c1 t + c2 t^2 + sum_j w_j Re(C_j e^{lambda_j t})`` with ``C = coef[k]``.
@@ -538,7 +538,8 @@ def _first_root(c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_
     the envelope ``e_m = sum_j w_j |C_j| |lambda_j|^m e^{Re(lambda_j) t}``. Decaying terms'
     envelopes only shrink later; growing terms (slip flutter) are bounded over windows
     of one e-folding time, so every conclusion holds up to the window end ``h_loc``.
-    Returns (t, evaluations).
+    The search starts at ``t_begin`` (0, or a picosecond to step past an instant at
+    which round-off keeps re-triggering events). Returns (t, evaluations).
     """
     scale = abs(c0) + abs(c1) * horizon + abs(c2) * horizon * horizon
     lam_max = 0.0
@@ -554,8 +555,8 @@ def _first_root(c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_
     tol = _ROOT_REL_TOL * scale
     s_min = 1e-9 / lam_max if lam_max > 0.0 else 1e-12 * horizon
     window = 1.0 / growth if growth > 0.0 else horizon
-    t = 0.0
-    h_loc = min(horizon, window)
+    t = min(t_begin, horizon)
+    h_loc = min(horizon, t + window)
     for it in range(_MAX_ROOT_IT):
         f0 = c0 + (c1 + c2 * t) * t
         f1 = c1 + 2.0 * c2 * t
@@ -1202,6 +1203,11 @@ def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc
     cb = wc[2 + MAX_FN]
     n_events = 0
     g = tb.scalars[i, T_GRAVITY]
+    # events at one and the same instant: after a few, searches start 1 ps later so
+    # that the dynamics, not round-off, decide an ambiguous contact (a foot touching a
+    # face or the ground with zero relative velocity and acceleration)
+    last_event_t = -1.0
+    same_instant = 0
     while True:
         t_now = x[i, X_T]
         horizon = t_stop - t_now
@@ -1226,6 +1232,7 @@ def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc
         nt = _phase_setup(tb, i, p, d, w0, vcmd, weq, a)
         t_event = horizon
         kind = EV_NONE
+        t_begin = 1e-12 if same_instant >= 3 else 0.0
         if not use_rk4:
             _event_coefficients(tb, i, p, d, nt, nfn, cpoly, lw, ld, weq, a, w0, wd0, wdd0, coef)
             for k in range(nfn):
@@ -1241,6 +1248,7 @@ def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc
                     t_event,
                     ws[17 + 3 * MAX_FN],
                     ws[18 + 3 * MAX_FN],
+                    t_begin,
                 )
                 stats[i, S_ROOT_ITERATIONS] += n_eval
                 if root == -2.0:
@@ -1302,7 +1310,7 @@ def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc
                 for r in range(d):
                     der += lw[k, r] * wd0[r] + ld[k, r] * wdd0[r]
                 tol0 = 1e-12 * (abs(cpoly[k, 0]) + 1e-30)
-                if prev_val[k] < -tol0 or (prev_val[k] <= tol0 and der < 0.0):
+                if t_begin == 0.0 and (prev_val[k] < -tol0 or (prev_val[k] <= tol0 and der < 0.0)):
                     if kind == EV_NONE:
                         kind = kinds[k]
                         t_event = 0.0
@@ -1398,6 +1406,9 @@ def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc
         if kind == EV_NONE:
             return OK
         # apply the event
+        t_abs = x[i, X_T]
+        same_instant = same_instant + 1 if t_abs == last_event_t else 0
+        last_event_t = t_abs
         n_events += 1
         stats[i, S_EVENTS] += 1.0
         if n_events > stats[i, S_MAX_EVENTS_HALF]:
