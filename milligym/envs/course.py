@@ -9,11 +9,12 @@ from the robot's starting foot position (y = 0).
 Named courses (see ``docs/environment.md`` for how the heights were chosen):
 
 ========== ================================================================
-``flat``      150 mm of wood, nothing in the way
-``obstacles`` (default) 150 mm of wood, two 0.6 mm barriers (2 mm wide) at
-              45 and 100 mm
-``rough``     150 mm of wood with 15 um (sd) random height steps every 0.8 mm
-``mixed``     a barrier, a 0.4 mm step up and back down, a metal patch, roughness
+``flat``      300 mm of wood, nothing in the way
+``obstacles`` (default) 300 mm of wood, two 0.7 mm barriers (2 mm wide) at
+              90 and 200 mm
+``rough``     300 mm of wood with 15 um (sd) random height steps every 0.8 mm
+``mixed``     a 0.7 mm barrier at 70 mm, a 0.5 mm step up at 150 mm and back down
+              at 180 mm, a metal patch from 220 to 260 mm, 10 um roughness
 ``random``    drawn from the reset seed (distributions in :func:`random_course`)
 ========== ================================================================
 """
@@ -21,7 +22,7 @@ Named courses (see ``docs/environment.md`` for how the heights were chosen):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -94,7 +95,7 @@ class Course:
     """
 
     name: str = "custom"
-    goal_m: float = 0.15
+    goal_m: float = 0.30
     obstacles: tuple[Obstacle, ...] = ()
     patches: tuple[Patch, ...] = ()
     base_surface: Surface | None = None
@@ -191,7 +192,7 @@ def obstacles() -> Course:
     return Course(
         name="obstacles",
         base_surface=WOOD,
-        obstacles=(Obstacle(0.045, 0.6e-3, 2e-3), Obstacle(0.100, 0.6e-3, 2e-3)),
+        obstacles=(Obstacle(0.090, 0.7e-3, 2e-3), Obstacle(0.200, 0.7e-3, 2e-3)),
     )
 
 
@@ -204,11 +205,11 @@ def mixed() -> Course:
         name="mixed",
         base_surface=WOOD,
         obstacles=(
-            Obstacle(0.035, 0.6e-3, 2e-3),
-            Obstacle(0.080, 0.4e-3, None),
-            Obstacle(0.095, -0.4e-3, None),
+            Obstacle(0.070, 0.7e-3, 2e-3),
+            Obstacle(0.150, 0.5e-3, None),
+            Obstacle(0.180, -0.5e-3, None),
         ),
-        patches=(Patch(0.105, 0.030, METAL),),
+        patches=(Patch(0.220, 0.040, METAL),),
         roughness_m=10e-6,
     )
 
@@ -217,17 +218,16 @@ def mixed() -> Course:
 class RandomCourseSpec:
     """Distributions of :func:`random_course` (all uniform, SI units)."""
 
-    goal_m: tuple[float, float] = (0.12, 0.18)
+    goal_m: tuple[float, float] = (0.25, 0.35)
     n_obstacles: tuple[int, int] = (1, 3)
-    first_obstacle_m: tuple[float, float] = (0.02, 0.06)
-    gap_m: tuple[float, float] = (0.025, 0.06)
-    height_m: tuple[float, float] = (0.5e-3, 0.7e-3)
+    first_obstacle_m: tuple[float, float] = (0.04, 0.12)
+    gap_m: tuple[float, float] = (0.05, 0.12)
+    height_m: tuple[float, float] = (0.55e-3, 0.85e-3)
     width_m: tuple[float, float] = (1e-3, 3e-3)
     metal_patch_probability: float = 0.5
-    patch_length_m: tuple[float, float] = (0.01, 0.04)
+    patch_length_m: tuple[float, float] = (0.02, 0.06)
     roughness_probability: float = 0.3
     roughness_m: tuple[float, float] = (5e-6, 20e-6)
-    extra: dict = field(default_factory=dict)
 
 
 def random_course(rng: np.random.Generator, spec: RandomCourseSpec | None = None) -> Course:

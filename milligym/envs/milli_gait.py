@@ -18,8 +18,8 @@ class MilliGaitEnv(gym.Env):
     ## Description
     A centimetre-scale elastic robot (Qu, Zhang and Oldham 2018) is driven by a square
     wave on its piezoelectric legs. At low frequency and high voltage it *hops* (about
-    1.1 mm high, a few mm/s, cheap per metre); near its leg resonance (~200 Hz) it *runs*
-    (about 30 mm/s) with the feet barely leaving the ground, so barriers a fraction of a
+    1.2 mm high, up to ~13 mm/s); near its leg resonance (~220 Hz) it *runs*
+    (~34 mm/s at 60 V) with the feet barely leaving the ground, so barriers a fraction of a
     millimetre high block it. The agent picks the drive (frequency, voltage) every control
     period to reach the goal line of a course before the time limit while spending little
     PZT charging energy. The robot is blind: it senses its own progress, height, contact
@@ -66,29 +66,33 @@ class MilliGaitEnv(gym.Env):
     ``reward = reward_progress + reward_energy`` with
     ``reward_progress = progress_weight x progress (mm)`` (CoM displacement along y in
     the period) and ``reward_energy = -energy_weight x charging energy (mJ)``; defaults
-    ``progress_weight=1`` per mm and ``energy_weight=0.2`` per mJ (a 200 Hz / 100 V run
-    costs ~1 mJ per mm, a 160 V hop ~0.45 mJ per mm). ``info`` holds both parts and
-    ``progress_m``, ``energy_j``, ``cost_of_transport`` (paper eq. 21 over the period),
-    ``gait`` (stand / hop / run / irregular), ``frequency_hz``, ``voltage_v``,
+    ``progress_weight=1`` per mm and ``energy_weight=0.3`` per mJ (the gait map's optimal
+    run, 216 Hz / 60 V, costs ~0.37 mJ per mm, its optimal hop, 11.7 Hz / 170 V, ~0.43 mJ
+    per mm). ``info`` holds both parts and ``progress_m``, ``energy_j``,
+    ``cost_of_transport`` (paper eq. 21 over the period), ``gait`` (stand / hop / run /
+    irregular), ``frequency_hz``, ``voltage_v``,
     ``action_clipped``, ``distance_m``, ``face_hits`` (impacts on obstacle faces),
     ``episode_energy_j`` and ``is_success``.
 
     ## Starting State
     At rest on the start line, standing on the zero-voltage stance equilibrium, drive phase
-    0. With ``randomize=True`` each episode draws the robot's fabrication spread (5 % on
-    stiffness and damping), payload (mass x U(1, 1.2)), actuator gain (x U(0.9, 1.1)) and
-    surface CoR (x U(0.9, 1.1)) and friction (x U(0.8, 1.25)) from the reset seed.
+    0. Each episode is a fabrication realisation of the robot drawn from the reset seed
+    (``fabrication_spread=0.05``: stiffness and damping of every mode times
+    1 + 0.05 N(0, 1), the paper's 5 % "resolution error"; 0 gives the nominal robot).
+    ``randomize=True`` adds payload (mass x U(1, 1.2)), actuator gain (x U(0.9, 1.1)) and
+    surface CoR (x U(0.9, 1.1)) and friction (x U(0.8, 1.25)).
 
     ## Episode End
     Terminated when the CoM crosses the goal line. Truncated by the time limit of the
-    registration (``max_episode_steps=24``: 12 s at the default 0.5 s period; pass
+    registration (``max_episode_steps=40``: 20 s at the default 0.5 s period; pass
     ``max_episode_steps`` to ``gymnasium.make`` when changing ``control_period_s``).
 
     ## Arguments
     ``gymnasium.make("MilliGait-v0", robot="biped", course="obstacles",
-    control_period_s=0.5, energy_weight=0.2, progress_weight=1.0,
+    control_period_s=0.5, energy_weight=0.3, progress_weight=1.0,
     action_mode="normalized", frequency_range_hz=(1, 400), voltage_range_v=(0, 200),
-    obs_mode="blind", history_length=4, sensor_noise=0.0, randomize=False,
+    obs_mode="blind", history_length=4, sensor_noise=0.0, fabrication_spread=0.05,
+    randomize=False,
     random_course_spec=None, render_mode=None)``. ``robot`` is a preset name or a
     :class:`~milligym.physics.Robot`; ``course`` is ``flat``, ``obstacles``, ``rough``,
     ``mixed``, ``random`` (drawn per episode) or a :class:`~milligym.envs.Course`.
@@ -105,7 +109,7 @@ class MilliGaitEnv(gym.Env):
         course: str | Course = "obstacles",
         *,
         control_period_s: float = 0.5,
-        energy_weight: float = 0.2,
+        energy_weight: float = 0.3,
         progress_weight: float = 1.0,
         action_mode: str = "normalized",
         frequency_range_hz: tuple[float, float] = (1.0, 400.0),
@@ -113,6 +117,7 @@ class MilliGaitEnv(gym.Env):
         obs_mode: str = "blind",
         history_length: int = 4,
         sensor_noise: float = 0.0,
+        fabrication_spread: float = 0.05,
         randomize: bool = False,
         random_course_spec: RandomCourseSpec | None = None,
         render_mode: str | None = None,
@@ -135,6 +140,7 @@ class MilliGaitEnv(gym.Env):
             obs_mode=obs_mode,
             history_length=history_length,
             sensor_noise=sensor_noise,
+            fabrication_spread=fabrication_spread,
             randomize=randomize,
             random_course_spec=random_course_spec,
         )

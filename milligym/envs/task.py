@@ -25,7 +25,7 @@ from milligym.physics.tables import internal_dim
 
 ACTION_MODES = ("normalized", "physical")
 OBS_MODES = ("blind", "privileged")
-DEFAULT_HORIZON_STEPS = 24
+DEFAULT_HORIZON_STEPS = 40
 
 BLIND_FEATURES = (
     ("progress_mm", "forward CoM progress over the last control period", "mm"),
@@ -51,7 +51,7 @@ class TaskConfig:
     robot: str | Robot = "biped"
     course: str | Course = "obstacles"
     control_period_s: float = 0.5
-    energy_weight: float = 0.2
+    energy_weight: float = 0.3
     progress_weight: float = 1.0
     action_mode: str = "normalized"
     frequency_range_hz: tuple[float, float] = (1.0, 400.0)
@@ -59,6 +59,7 @@ class TaskConfig:
     obs_mode: str = "blind"
     history_length: int = 4
     sensor_noise: float = 0.0
+    fabrication_spread: float = 0.05
     randomize: bool = False
     random_course_spec: RandomCourseSpec | None = None
 
@@ -89,6 +90,7 @@ class TaskConfig:
             )
         check.integer("history_length", self.history_length, 0, 64)
         check.in_range("sensor_noise", self.sensor_noise, 0.0, 10.0)
+        check.in_range("fabrication_spread", self.fabrication_spread, 0.0, 0.3)
         if not isinstance(self.randomize, bool):
             raise TypeError(f"randomize must be a bool, got {self.randomize!r}")
         return replace(
@@ -121,11 +123,11 @@ def _pair(name: str, value: object) -> tuple[float, float]:
 def randomized_robot(robot: Robot, rng: np.random.Generator) -> Robot:
     """A domain-randomised robot (``randomize=True``), drawn from ``rng``.
 
-    Fabrication spread: stiffness and damping of every mode times 1 + 0.05 N(0, 1)
-    (the paper's 5 %); payload: mass times U(1.0, 1.2); actuator gain of every mode times
-    U(0.9, 1.1); surface CoR times U(0.9, 1.1) (capped at 1) and friction times U(0.8, 1.25).
+    On top of the fabrication spread: payload, mass times U(1.0, 1.2); actuator gain of
+    every mode times U(0.9, 1.1); surface CoR times U(0.9, 1.1) (capped at 1) and
+    friction times U(0.8, 1.25) (:func:`randomized_course`).
     """
-    spread = robot.with_spread(rng, sd=0.05, parameters=("stiffness", "damping"))
+    spread = robot
     gain = rng.uniform(0.9, 1.1)
     modes = tuple(replace(m, gain_npv=m.gain_npv * gain) for m in spread.modes)
     return spread.replace(modes=modes, mass_kg=robot.mass_kg * rng.uniform(1.0, 1.2))
@@ -264,8 +266,12 @@ class GaitTask:
             lane = int(lane)
             course = self.fixed_course or random_course(rng, cfg.random_course_spec)
             robot = self.robot
+            if cfg.fabrication_spread > 0.0:
+                # a fabrication realisation per episode: stiffness and damping of every
+                # mode times 1 + sd N(0, 1) (the paper's 5 % "resolution error")
+                robot = robot.with_spread(rng, sd=cfg.fabrication_spread)
             if cfg.randomize:
-                robot = randomized_robot(self.robot, rng)
+                robot = randomized_robot(robot, rng)
                 course = randomized_course(course, self.robot, rng)
             terrain = course.terrain(robot.surface, rng)
             self.sim.set_lane(lane, robot=robot, terrain=terrain)

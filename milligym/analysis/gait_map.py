@@ -1,0 +1,402 @@
+"""Gait maps (the paper's Fig. 13): ``python -m milligym.analysis.gait_map``.
+
+A grid of constant excitations (frequency x voltage) on flat ground, each cell averaged
+over seeded fabrication realisations (the 5 % spread): mean +/- sd speed, jump height,
+per-cycle foot clearance (mean and 95th percentile), charging power, cost of transport
+eta (paper eq. 21) and the dominant gait label. Within each regime the local maxima of
+eta are found (Fig. 13b):
+
+* hopping regime: cells whose dominant gait is ``hop`` and whose jump is at least half
+  the largest hop in the map (so that micro-hops at a few volts, cheap but useless for
+  clearing anything, do not count);
+* running regime: other cells moving forward at least twice as fast as the fastest hop
+  (the fast resonant gait; at 200 Hz it is chaotic and classed ``irregular``).
+
+The regime's global eta maximum is its "optimal" excitation, which the paper's naive
+switcher and the fixed-gait baselines use.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from milligym.physics import gait as gaits
+from milligym.physics import kernels as K
+from milligym.physics.batch import BatchSimulator
+from milligym.physics.presets import get_robot, robot_names
+from milligym.physics.robot import Robot
+from milligym.physics.simulator import cost_of_transport
+
+DATA_DIR = Path(__file__).resolve().parents[1] / "data"
+
+
+@dataclass(frozen=True)
+class Excitation:
+    """A constant drive and what it achieves (SI units)."""
+
+    frequency_hz: float
+    voltage_v: float
+    eta: float
+    speed_mps: float
+    jump_m: float
+    clearance_m: float
+    clearance_p95_m: float
+    power_w: float
+    gait: str
+
+
+@dataclass
+class GaitMap:
+    """Per-cell results; arrays are (n_voltages, n_frequencies)."""
+
+    robot: str
+    frequencies_hz: np.ndarray
+    voltages_v: np.ndarray
+    seeds: list[int]
+    speed_mps: np.ndarray
+    speed_sd_mps: np.ndarray
+    jump_m: np.ndarray
+    clearance_m: np.ndarray
+    clearance_p95_m: np.ndarray
+    power_w: np.ndarray
+    eta: np.ndarray
+    gait: np.ndarray  # dominant gait code (index into GAITS)
+    hop_fraction: np.ndarray
+    seconds: float = 0.0
+    local_maxima: dict[str, list[Excitation]] = field(default_factory=dict)
+
+    def cell(self, iv: int, jf: int) -> Excitation:
+        return Excitation(
+            frequency_hz=float(self.frequencies_hz[jf]),
+            voltage_v=float(self.voltages_v[iv]),
+            eta=float(self.eta[iv, jf]),
+            speed_mps=float(self.speed_mps[iv, jf]),
+            jump_m=float(self.jump_m[iv, jf]),
+            clearance_m=float(self.clearance_m[iv, jf]),
+            clearance_p95_m=float(self.clearance_p95_m[iv, jf]),
+            power_w=float(self.power_w[iv, jf]),
+            gait=gaits.GAITS[int(self.gait[iv, jf])],
+        )
+
+    def regime_masks(self) -> dict[str, np.ndarray]:
+        hop = self.gait == gaits.HOP
+        if np.any(hop):
+            # a hop worth the name: at least half the map's largest hop (the paper's
+            # hopping "to traverse rougher terrain"); excludes micro-hops at a few volts
+            hop &= self.jump_m >= 0.5 * float(np.max(np.where(hop, self.jump_m, 0.0)))
+        fastest_hop = float(np.max(np.where(hop, self.speed_mps, 0.0), initial=0.0))
+        run = (~hop) & (self.speed_mps >= 2.0 * fastest_hop) & (self.speed_mps > 0.0)
+        return {"hopping": hop, "running": run}
+
+    def find_local_maxima(self) -> None:
+        self.local_maxima = {}
+        for name, mask in self.regime_masks().items():
+            eta = np.where(mask, self.eta, -np.inf)
+            found: list[Excitation] = []
+            n_v, n_f = eta.shape
+            for iv in range(n_v):
+                for jf in range(n_f):
+                    if not mask[iv, jf] or not np.isfinite(eta[iv, jf]) or eta[iv, jf] <= 0:
+                        continue
+                    nb = eta[max(iv - 1, 0) : iv + 2, max(jf - 1, 0) : jf + 2]
+                    if eta[iv, jf] >= nb.max():
+                        found.append(self.cell(iv, jf))
+            self.local_maxima[name] = sorted(found, key=lambda e: -e.eta)
+
+    @property
+    def optimal_running(self) -> Excitation | None:
+        return (self.local_maxima.get("running") or [None])[0]
+
+    @property
+    def optimal_hopping(self) -> Excitation | None:
+        return (self.local_maxima.get("hopping") or [None])[0]
+
+    def to_csv(self, path: str | Path) -> None:
+        with Path(path).open("w", newline="") as handle:
+            writer = csv.writer(handle)
+            writer.writerow(
+                [
+                    "frequency_hz",
+                    "voltage_v",
+                    "speed_mps",
+                    "speed_sd_mps",
+                    "jump_m",
+                    "clearance_m",
+                    "clearance_p95_m",
+                    "power_w",
+                    "eta",
+                    "gait",
+                    "hop_fraction",
+                ]
+            )
+            for iv, v in enumerate(self.voltages_v):
+                for jf, f in enumerate(self.frequencies_hz):
+                    writer.writerow(
+                        [
+                            f"{f:.6g}",
+                            f"{v:.6g}",
+                            f"{self.speed_mps[iv, jf]:.6g}",
+                            f"{self.speed_sd_mps[iv, jf]:.6g}",
+                            f"{self.jump_m[iv, jf]:.6g}",
+                            f"{self.clearance_m[iv, jf]:.6g}",
+                            f"{self.clearance_p95_m[iv, jf]:.6g}",
+                            f"{self.power_w[iv, jf]:.6g}",
+                            f"{self.eta[iv, jf]:.6g}",
+                            gaits.GAITS[int(self.gait[iv, jf])],
+                            f"{self.hop_fraction[iv, jf]:.3g}",
+                        ]
+                    )
+
+    def summary(self) -> dict:
+        return {
+            "robot": self.robot,
+            "grid": {
+                "frequencies_hz": self.frequencies_hz.tolist(),
+                "voltages_v": self.voltages_v.tolist(),
+                "seeds": self.seeds,
+            },
+            "seconds": self.seconds,
+            "optimal_running": asdict(self.optimal_running) if self.optimal_running else None,
+            "optimal_hopping": asdict(self.optimal_hopping) if self.optimal_hopping else None,
+            "local_maxima": {k: [asdict(e) for e in v] for k, v in self.local_maxima.items()},
+        }
+
+
+def gait_map(
+    robot: str | Robot = "biped",
+    frequencies_hz=None,
+    voltages_v=None,
+    *,
+    seeds: int = 4,
+    window_s: float = 1.0,
+    progress: bool = True,
+    chunk: int = 512,
+) -> GaitMap:
+    """Sweep constant excitations and classify them (see module docstring)."""
+    base = get_robot(robot)
+    freqs = np.asarray(
+        frequencies_hz if frequencies_hz is not None else np.geomspace(1.0, 400.0, 40), dtype=float
+    )
+    volts = np.asarray(
+        voltages_v if voltages_v is not None else np.linspace(10.0, base.max_voltage_v, 20),
+        dtype=float,
+    )
+    if freqs.ndim != 1 or freqs.size == 0 or np.any(~np.isfinite(freqs)) or np.any(freqs <= 0):
+        raise ValueError(
+            f"frequencies_hz must be a non-empty 1-D array of positive values, got {freqs!r}"
+        )
+    if (
+        volts.ndim != 1
+        or volts.size == 0
+        or np.any(~np.isfinite(volts))
+        or np.any(volts < 0)
+        or np.any(volts > base.max_voltage_v)
+    ):
+        raise ValueError(
+            f"voltages_v must be a non-empty 1-D array in [0, "
+            f"{base.max_voltage_v:g}] V, got {volts!r}"
+        )
+    start = time.perf_counter()
+    realisations = [base.with_spread(s) for s in range(seeds)]
+    cells = [
+        (iv, jf, s) for iv in range(volts.size) for jf in range(freqs.size) for s in range(seeds)
+    ]
+    stats = np.zeros((len(cells), K.NSTAT))
+    clear_p95 = np.zeros(len(cells))
+    bar = _bar(len(cells), progress)
+    for lo in range(0, len(cells), chunk):
+        part = cells[lo : lo + chunk]
+        f = np.array([freqs[jf] for _, jf, _ in part])
+        v = np.array([volts[iv] for iv, _, _ in part])
+        sim = BatchSimulator([realisations[s] for _, _, s in part])
+        transient = np.maximum(2.0, np.ceil(0.2 * f - 1e-9)) / f
+        window = np.maximum(1.0, np.floor(window_s * f + 1e-9)) / f
+        sim.advance(f, v, transient)
+        stats[lo : lo + len(part)] = sim.advance(f, v, window)
+        bar(len(part))
+    bar(0, close=True)
+    n_v, n_f = volts.size, freqs.size
+    s = stats.reshape(n_v, n_f, seeds, K.NSTAT)
+    dur = s[..., K.S_DURATION]
+    speed = s[..., K.S_PROGRESS] / dur
+    power = s[..., K.S_ENERGY] / dur
+    jump = s[..., K.S_COM_MAX] - s[..., K.S_COM_MIN]
+    clearance = s[..., K.S_CLEAR_SUM] / np.maximum(s[..., K.S_CYCLES], 1.0)
+    codes = gaits.classify(stats).reshape(n_v, n_f, seeds)
+    dominant = np.zeros((n_v, n_f), dtype=np.int64)
+    for code in range(len(gaits.GAITS)):
+        count = np.sum(codes == code, axis=2)
+        better = count > np.sum(codes == dominant[..., None], axis=2)
+        dominant = np.where(better, code, dominant)
+    mean_speed = speed.mean(axis=2)
+    mean_power = power.mean(axis=2)
+    result = GaitMap(
+        robot=base.name,
+        frequencies_hz=freqs,
+        voltages_v=volts,
+        seeds=list(range(seeds)),
+        speed_mps=mean_speed,
+        speed_sd_mps=speed.std(axis=2),
+        jump_m=jump.mean(axis=2),
+        clearance_m=clearance.mean(axis=2),
+        clearance_p95_m=np.percentile(s[..., K.S_FOOT_MAX], 95, axis=2),
+        power_w=mean_power,
+        eta=cost_of_transport(base.mass_kg, base.gravity_mps2, mean_speed, mean_power),
+        gait=dominant,
+        hop_fraction=np.mean(codes == gaits.HOP, axis=2),
+        seconds=time.perf_counter() - start,
+    )
+    del clear_p95
+    result.find_local_maxima()
+    return result
+
+
+def _bar(total: int, enabled: bool):
+    if not enabled:
+        return lambda n, close=False: None
+    try:
+        from tqdm import tqdm
+
+        bar = tqdm(total=total, desc="gait map", unit="cell-seed")
+
+        def update(n: int, close: bool = False) -> None:
+            bar.update(n)
+            if close:
+                bar.close()
+
+        return update
+    except ImportError:
+        done = [0]
+
+        def update_plain(n: int, close: bool = False) -> None:
+            done[0] += n
+            if close or done[0] % 2048 < n:
+                print(f"gait map: {done[0]}/{total}", file=sys.stderr, flush=True)
+
+        return update_plain
+
+
+def plot(result: GaitMap, out_dir: Path) -> tuple[Path, Path]:
+    """Fig. 13a (gait regions) and Fig. 13b (eta contours with the maxima)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    f, v = result.frequencies_hz, result.voltages_v
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    colours = ListedColormap(["#dddddd", "#4c9be8", "#e8834c", "#9b59b6"])
+    mesh = ax.pcolormesh(f, v, result.gait, cmap=colours, vmin=-0.5, vmax=3.5, shading="nearest")
+    cbar = fig.colorbar(mesh, ticks=range(4))
+    cbar.ax.set_yticklabels(list(gaits.GAITS))
+    run_mask = result.regime_masks()["running"]
+    ax.contour(f, v, run_mask.astype(float), levels=[0.5], colors="k", linewidths=1.0)
+    ax.set_xscale("log")
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("voltage (V)")
+    ax.set_title(f"{result.robot}: gait regions (black line: fast running regime)")
+    path_a = out_dir / f"gait_map_{result.robot}_regions.png"
+    fig.tight_layout()
+    fig.savefig(path_a, dpi=120)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    eta = np.where(result.eta > 0, result.eta, np.nan)
+    cs = ax.contourf(f, v, eta, levels=14, cmap="viridis")
+    convention = (
+        get_robot(result.robot).energy_convention if result.robot in robot_names() else "robot's"
+    )
+    fig.colorbar(cs, label=f"eta (eq. 21, {convention} energy)")
+    for name, marker in (("hopping", "o"), ("running", "s")):
+        for k, e in enumerate(result.local_maxima.get(name, [])):
+            ax.plot(
+                e.frequency_hz,
+                e.voltage_v,
+                marker,
+                mfc="white" if k else "red",
+                mec="k",
+                ms=9 if k == 0 else 5,
+                label=f"optimal {name}" if k == 0 else None,
+            )
+    ax.set_xscale("log")
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("voltage (V)")
+    ax.set_title(f"{result.robot}: cost of transport eta with local maxima")
+    ax.legend(loc="upper left", fontsize=8)
+    path_b = out_dir / f"gait_map_{result.robot}_eta.png"
+    fig.tight_layout()
+    fig.savefig(path_b, dpi=120)
+    plt.close(fig)
+    return path_a, path_b
+
+
+def load_optimal(robot_name: str) -> dict | None:
+    """The shipped gait-map summary of a preset (``data/gaitmap_<robot>.json``), or None."""
+    path = DATA_DIR / f"gaitmap_{robot_name}.json"
+    if not path.is_file():
+        return None
+    return json.loads(path.read_text())
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m milligym.analysis.gait_map",
+        description="Sweep a robot's gait map (Fig. 13).",
+    )
+    parser.add_argument("--robot", default="biped", choices=robot_names())
+    parser.add_argument("--out", type=Path, default=Path("gait_map"))
+    parser.add_argument("--frequencies", type=int, default=40, help="log-spaced 1-400 Hz")
+    parser.add_argument("--voltages", type=int, default=20, help="linear 10 V - V_max")
+    parser.add_argument("--f-min", type=float, default=1.0)
+    parser.add_argument("--f-max", type=float, default=400.0)
+    parser.add_argument("--seeds", type=int, default=4)
+    parser.add_argument("--window-s", type=float, default=1.0)
+    parser.add_argument(
+        "--package-data",
+        action="store_true",
+        help="also write the summary into milligym/data (for the baselines)",
+    )
+    args = parser.parse_args(argv)
+    robot = get_robot(args.robot)
+    result = gait_map(
+        robot,
+        np.geomspace(args.f_min, args.f_max, args.frequencies),
+        np.linspace(10.0, robot.max_voltage_v, args.voltages),
+        seeds=args.seeds,
+        window_s=args.window_s,
+    )
+    args.out.mkdir(parents=True, exist_ok=True)
+    result.to_csv(args.out / f"gait_map_{robot.name}.csv")
+    summary = result.summary()
+    (args.out / f"gait_map_{robot.name}.json").write_text(json.dumps(summary, indent=2))
+    if args.package_data:
+        (DATA_DIR / f"gaitmap_{robot.name}.json").write_text(json.dumps(summary, indent=2))
+    fig_a, fig_b = plot(result, args.out)
+    print(
+        f"{robot.name}: {args.voltages} x {args.frequencies} grid x {args.seeds} seeds in "
+        f"{result.seconds:.1f} s"
+    )
+    for name in ("running", "hopping"):
+        best = result.local_maxima.get(name)
+        if best:
+            e = best[0]
+            print(
+                f"optimal {name}: {e.frequency_hz:.3g} Hz, {e.voltage_v:.3g} V: eta {e.eta:.4g}, "
+                f"{e.speed_mps * 1e3:.2f} mm/s, jump {e.jump_m * 1e3:.2f} mm, clearance "
+                f"{e.clearance_m * 1e3:.2f} mm (p95 {e.clearance_p95_m * 1e3:.2f}), {e.gait}"
+            )
+    print(f"figures: {fig_a}, {fig_b}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
