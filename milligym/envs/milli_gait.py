@@ -97,6 +97,12 @@ class MilliGaitEnv(gym.Env):
     :class:`~milligym.physics.Robot`; ``course`` is ``flat``, ``obstacles``, ``rough``,
     ``mixed``, ``random`` (drawn per episode) or a :class:`~milligym.envs.Course`.
 
+    ``on_simulation_error``: ``"raise"`` (default) raises
+    :class:`~milligym.physics.SimulationError` with the state if the simulator cannot
+    continue (its event cap against chattering, a contact paradox); ``"truncate"``
+    truncates that episode instead (``info["simulation_failed"]``,
+    ``info["simulation_error"]``), which long training runs use.
+
     ## Version History
     * v0: initial release.
     """
@@ -120,6 +126,7 @@ class MilliGaitEnv(gym.Env):
         fabrication_spread: float = 0.05,
         randomize: bool = False,
         random_course_spec: RandomCourseSpec | None = None,
+        on_simulation_error: str = "raise",
         render_mode: str | None = None,
     ) -> None:
         super().__init__()
@@ -143,6 +150,7 @@ class MilliGaitEnv(gym.Env):
             fabrication_spread=fabrication_spread,
             randomize=randomize,
             random_course_spec=random_course_spec,
+            on_simulation_error=on_simulation_error,
         )
         self.task = GaitTask(1, config, parallel=False)
         self.render_mode = render_mode
@@ -191,7 +199,8 @@ class MilliGaitEnv(gym.Env):
         self._last_info = info
         if self.render_mode == "human":
             self.render()
-        return obs, float(out["reward"][0]), bool(out["terminated"][0]), False, info
+        truncated = bool(out["simulation_failed"][0])  # on_simulation_error="truncate"
+        return obs, float(out["reward"][0]), bool(out["terminated"][0]), truncated, info
 
     def render(self):
         if self.render_mode is None:

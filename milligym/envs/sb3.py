@@ -34,6 +34,8 @@ class MilliGaitSB3VecEnv(VecEnv):
         max_episode_steps: time limit in control periods (default 24 = 12 s).
         seed: base seed; lane i uses seed + i (episodes then continue each lane's
             generator, as a single env's resets without a seed do).
+        reseed_on_reset: reseed every lane at each :meth:`reset` (so that repeated
+            evaluations see the same episodes).
         **env_kwargs: any keyword argument of ``MilliGaitEnv``.
     """
 
@@ -43,6 +45,7 @@ class MilliGaitSB3VecEnv(VecEnv):
         max_episode_steps: int = DEFAULT_HORIZON_STEPS,
         seed: int | None = None,
         parallel: bool = True,
+        reseed_on_reset: bool = False,
         **env_kwargs: Any,
     ):
         self.task = GaitTask(num_envs, TaskConfig(**env_kwargs), parallel=parallel)
@@ -56,6 +59,7 @@ class MilliGaitSB3VecEnv(VecEnv):
         )
         self.env_kwargs = dict(env_kwargs)
         self._base_seed = seed
+        self._reseed = bool(reseed_on_reset) and seed is not None
         self._rngs = [
             seeding.np_random(None if seed is None else seed + i)[0] for i in range(num_envs)
         ]
@@ -65,6 +69,8 @@ class MilliGaitSB3VecEnv(VecEnv):
     # -------------------------------------------------------------- VecEnv API
     def reset(self) -> np.ndarray:
         seeds = self._seeds if any(s is not None for s in self._seeds) else [None] * self.num_envs
+        if self._reseed:
+            seeds = [self._base_seed + k for k in range(self.num_envs)]
         for lane, s in enumerate(seeds):
             if s is not None:
                 self._rngs[lane], _ = seeding.np_random(int(s))
@@ -79,7 +85,9 @@ class MilliGaitSB3VecEnv(VecEnv):
     def step_wait(self):
         out = self.task.step(self._actions, self._rngs)
         terminated = out["terminated"]
-        truncated = (self.task.steps >= self.max_episode_steps) & ~terminated
+        truncated = ((self.task.steps >= self.max_episode_steps) | out["simulation_failed"]) & (
+            ~terminated
+        )
         dones = terminated | truncated
         rewards = out["reward"].astype(np.float32)
         self._returns += out["reward"]

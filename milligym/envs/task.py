@@ -24,6 +24,7 @@ from milligym.physics.simulator import cost_of_transport
 from milligym.physics.tables import internal_dim
 
 ACTION_MODES = ("normalized", "physical")
+ERROR_MODES = ("raise", "truncate")
 OBS_MODES = ("blind", "privileged")
 DEFAULT_HORIZON_STEPS = 40
 
@@ -62,6 +63,7 @@ class TaskConfig:
     fabrication_spread: float = 0.05
     randomize: bool = False
     random_course_spec: RandomCourseSpec | None = None
+    on_simulation_error: str = "raise"
 
     def validated(self) -> TaskConfig:
         robot = get_robot(self.robot)
@@ -72,6 +74,7 @@ class TaskConfig:
         check.real_number("progress_weight", self.progress_weight)
         check.choice("action_mode", self.action_mode, ACTION_MODES)
         check.choice("obs_mode", self.obs_mode, OBS_MODES)
+        check.choice("on_simulation_error", self.on_simulation_error, ERROR_MODES)
         f_lo, f_hi = _pair("frequency_range_hz", self.frequency_range_hz)
         if not (0.0 < f_lo < f_hi <= 1e5):
             raise ValueError(
@@ -187,6 +190,7 @@ class GaitTask:
         self.energy_total = np.zeros(n)
         self.last_obs = np.zeros((n, len(cfg.obs_names)), dtype=np.float32)
         self._period = np.full(n, cfg.control_period_s)
+        self.error_count = 0
         self.obs_low, self.obs_high = self._obs_bounds()
 
     # ------------------------------------------------------------------ spaces
@@ -309,7 +313,25 @@ class GaitTask:
         else:
             freq, volt = self.to_physical(clipped)
             normalized = clipped
-        stats = self.sim.advance(freq, volt, np.where(act, self._period, 0.0), validate=False)
+        strict = cfg.on_simulation_error == "raise"
+        stats = self.sim.advance(
+            freq, volt, np.where(act, self._period, 0.0), validate=False, check=strict
+        )
+        failed = self.sim.status != K.OK
+        errors = (
+            np.array(
+                [self.sim.error_message(k) if failed[k] else "" for k in range(self.n_lanes)],
+                dtype=object,
+            )
+            if failed.any()
+            else None
+        )
+        if failed.any():
+            # a lane whose simulation failed: no progress and no energy for this period;
+            # the env truncates its episode (on_simulation_error="truncate")
+            stats[failed] = 0.0
+            stats[failed, K.S_DURATION] = cfg.control_period_s
+            self.error_count += int(failed.sum())
         progress = np.where(act, stats[:, K.S_PROGRESS], 0.0)
         energy = np.where(act, stats[:, K.S_ENERGY], 0.0)
         self.steps += act
@@ -347,6 +369,8 @@ class GaitTask:
             "face_hits": stats[:, K.S_FACE_HITS].astype(np.int64),
             "episode_energy_j": self.energy_total.copy(),
             "is_success": terminated.copy(),
+            "simulation_failed": failed.copy(),
+            "simulation_error": errors if errors is not None else np.full(self.n_lanes, "", object),
         }
 
     def _observe(

@@ -111,6 +111,7 @@ class MilliGaitVectorEnv(VectorEnv):
         truncated = np.zeros(self.num_envs, dtype=bool)
         if self.max_episode_steps is not None:
             truncated = (self.task.steps >= self.max_episode_steps) & ~terminated & ~resetting
+        truncated |= out["simulation_failed"] & ~resetting
         rewards = np.where(resetting, 0.0, out["reward"])
         if np.any(resetting):
             lanes = np.flatnonzero(resetting)

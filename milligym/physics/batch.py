@@ -250,13 +250,16 @@ class BatchSimulator:
         record_t0_s: float = 0.0,
         cycles: np.ndarray | None = None,
         events: np.ndarray | None = None,
+        check: bool = True,
     ) -> np.ndarray:
         """Advance every lane; returns the ``(N, NSTAT)`` statistics (a reused array).
 
         ``frequency_hz`` (Hz), ``voltage_v`` (V) and ``duration_s`` (s) are scalars or
         per-lane arrays. ``record``, ``cycles`` and ``events`` are optional lane-0 output
         buffers (dense samples every ``record_dt_s`` from ``record_t0_s``, per-cycle
-        records, event log). Raises :class:`SimulationError` if any lane fails.
+        records, event log). Raises :class:`SimulationError` if any lane fails, unless
+        ``check=False``: then ``status`` (``kernels.OK`` or an error code per lane) tells
+        which lanes failed; the others advanced normally.
         """
         n = self.n_lanes
         f = np.broadcast_to(np.asarray(frequency_hz, dtype=float), (n,)).copy()
@@ -284,18 +287,19 @@ class BatchSimulator:
             opts,
             *self._work,
         )
-        self.raise_for_status()
+        if check:
+            self.raise_for_status()
         return self.stats
 
     def raise_for_status(self) -> None:
         bad = np.flatnonzero(self.status != K.OK)
         if bad.size:
             lane = int(bad[0])
-            text = _STATUS_TEXT.get(int(self.status[lane]), "unknown error")
-            raise SimulationError(
-                f"lane {lane} (robot {self.robots[lane].name!r}): {text}",
-                lane_state(self.x, self.ix, lane),
-            )
+            raise SimulationError(self.error_message(lane), lane_state(self.x, self.ix, lane))
+
+    def error_message(self, lane: int) -> str:
+        text = _STATUS_TEXT.get(int(self.status[lane]), "unknown error")
+        return f"lane {lane} (robot {self.robots[lane].name!r}): {text}"
 
     def mechanical_energy_j(self) -> np.ndarray:
         """Kinetic + elastic + gravitational energy (J) of every lane."""

@@ -50,8 +50,12 @@ X_CYC_IMPACTS = X_CYC_FOOT + 1
 X_CYC_AIR = X_CYC_IMPACTS + 1
 NX = X_CYC_AIR + 1
 
-I_MODE, I_SLIP, I_SEG, I_WALL = 0, 1, 2, 3
-NI = 4
+I_MODE, I_SLIP, I_SEG, I_WALL, I_HYST = 0, 1, 2, 3, 4
+NI = 5
+# a foot that passed over a boundary (no face) must move this far back to cross it
+# again: boundaries between segments the foot flies over are bookkeeping, and a foot
+# hovering at one must not ping-pong between the two segments (m)
+BOUNDARY_HYSTERESIS_M = 1e-7
 
 # packed robot tables (see tables.LaneTables): scalars (N, NSCALAR)
 T_MASS, T_GRAVITY, T_V_STICK, T_CAPACITANCE, T_TAU, T_REST_COEF = 0, 1, 2, 3, 4, 5
@@ -181,6 +185,18 @@ def _phase_index(tb, gr, i, mode, slip, seg):
         return PHASE_WALL
     surf = gr.layout[i, GL_SURF + seg]
     return PHASE_SLIP0 + 2 * surf + (0 if slip > 0 else 1)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _boundary_y(gr, ix, i, seg, ahead):
+    """y of the boundary ahead of (or behind) segment ``seg``, with the pass-over
+    hysteresis: I_HYST = +1 after passing forward over start[seg], -1 after passing
+    backward over start[seg + 1]."""
+    if ahead:
+        yb = gr.profile[i, G_START, seg + 1]
+        return yb + BOUNDARY_HYSTERESIS_M if ix[i, I_HYST] == -1 else yb
+    yb = gr.profile[i, G_START, seg]
+    return yb - BOUNDARY_HYSTERESIS_M if ix[i, I_HYST] == 1 else yb
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -399,14 +415,14 @@ def _setup_events(tb, gr, x, ix, i, n, d, mode, slip, mu, kinds, cpoly, lw, ld):
         nfn += 1
         if seg + 1 < nseg:
             kinds[nfn] = EV_AHEAD
-            cpoly[nfn, 0] = gr.profile[i, G_START, seg + 1] - y0
+            cpoly[nfn, 0] = _boundary_y(gr, ix, i, seg, True) - y0
             cpoly[nfn, 1] = -vy0
             for r in range(n):
                 lw[nfn, r] = tb.modes[i, M_EY, r]
             nfn += 1
         if seg > 0:
             kinds[nfn] = EV_BEHIND
-            cpoly[nfn, 0] = y0 - gr.profile[i, G_START, seg]
+            cpoly[nfn, 0] = y0 - _boundary_y(gr, ix, i, seg, False)
             cpoly[nfn, 1] = vy0
             for r in range(n):
                 lw[nfn, r] = -tb.modes[i, M_EY, r]
@@ -472,7 +488,7 @@ def _setup_events(tb, gr, x, ix, i, n, d, mode, slip, mu, kinds, cpoly, lw, ld):
     nfn += 1
     if seg + 1 < nseg:
         kinds[nfn] = EV_AHEAD
-        cpoly[nfn, 0] = gr.profile[i, G_START, seg + 1] - y0 - smu * ez_q0
+        cpoly[nfn, 0] = _boundary_y(gr, ix, i, seg, True) - y0 - smu * ez_q0
         cpoly[nfn, 1] = -(vy0 + smu * ez_qd0)
         cpoly[nfn, 2] = 0.5 * smu * g
         for r in range(n):
@@ -480,7 +496,7 @@ def _setup_events(tb, gr, x, ix, i, n, d, mode, slip, mu, kinds, cpoly, lw, ld):
         nfn += 1
     if seg > 0:
         kinds[nfn] = EV_BEHIND
-        cpoly[nfn, 0] = y0 + smu * ez_q0 - gr.profile[i, G_START, seg]
+        cpoly[nfn, 0] = y0 + smu * ez_q0 - _boundary_y(gr, ix, i, seg, False)
         cpoly[nfn, 1] = vy0 + smu * ez_qd0
         cpoly[nfn, 2] = -0.5 * smu * g
         for r in range(n):
@@ -835,7 +851,7 @@ def _cross_boundary(tb, gr, x, ix, i, n, ahead, stats):
     """The foot reached the boundary ahead (or behind): pass over it, fall, or hit a face."""
     seg = ix[i, I_SEG]
     nxt = seg + 1 if ahead else seg - 1
-    yb = gr.profile[i, G_START, seg + 1] if ahead else gr.profile[i, G_START, seg]
+    yb = _boundary_y(gr, ix, i, seg, ahead)
     h_here = gr.profile[i, G_HEIGHT, seg]
     h_next = gr.profile[i, G_HEIGHT, nxt]
     mode = ix[i, I_MODE]
@@ -845,6 +861,7 @@ def _cross_boundary(tb, gr, x, ix, i, n, ahead, stats):
         foot_z = x[i, X_Z] - _dot_q(tb, M_EZ, x, i, n, X_Q)
         if foot_z > h_next:
             ix[i, I_SEG] = nxt
+            ix[i, I_HYST] = 1 if ahead else -1
             return
         # face impact: horizontal impulse on a frictionless vertical face
         vfy, vfz = _foot_velocity(tb, x, i, n)
@@ -869,11 +886,13 @@ def _cross_boundary(tb, gr, x, ix, i, n, ahead, stats):
     # slipping foot
     if h_next < h_here:
         ix[i, I_SEG] = nxt
+        ix[i, I_HYST] = 1 if ahead else -1
         ix[i, I_MODE] = FLIGHT
         stats[i, S_LIFTOFFS] += 1.0
         return
     if h_next == h_here:
         ix[i, I_SEG] = nxt
+        ix[i, I_HYST] = 1 if ahead else -1
         if math.isinf(tb.surfaces[i, SF_MU, gr.layout[i, GL_SURF + nxt]]):
             _stop_foot_tangentially(tb, gr, x, ix, i, n, stats)
             _enter_stick(tb, gr, x, ix, i, n)

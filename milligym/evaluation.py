@@ -1,0 +1,392 @@
+"""Judge policies on the same held-out episodes: :func:`evaluate` (and ``evaluate.py``).
+
+Every policy plays one episode per seed ``seed_base + k`` (k < episodes) on the native
+vector env, so all policies face the same robots (fabrication realisations), courses and
+noise. The default seed base (1,000,000) is disjoint from training's seeds (training
+lanes draw from seed x 100,000 + lane and periodic evaluation from 900,000 + lane).
+Metrics per episode: success (goal reached before the time limit), time to goal (s),
+distance (mm), charging energy (mJ), energy per metre (J/m), cost of transport eta
+(paper eq. 21 over the episode), return. Summaries give the mean with a 95 % confidence
+interval (normal approximation; Wilson interval for the success rate).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from milligym.training.io import atomic_write_json, atomic_write_text
+
+HELD_OUT_SEED_BASE = 1_000_000
+METRICS = (
+    "success",
+    "time_to_goal_s",
+    "distance_mm",
+    "energy_mj",
+    "energy_per_m_j",
+    "eta",
+    "return",
+)
+METRIC_LABELS = {
+    "success": "success rate",
+    "time_to_goal_s": "time to goal (s)",
+    "distance_mm": "distance (mm)",
+    "energy_mj": "energy (mJ)",
+    "energy_per_m_j": "energy per metre (J/m)",
+    "eta": "eta (eq. 21)",
+    "return": "episode return",
+}
+
+
+@dataclass
+class PolicyResult:
+    """Per-episode metrics of one policy and one trajectory for plots."""
+
+    name: str
+    episodes: dict[str, list[float]]
+    trajectory: dict[str, list] = field(default_factory=dict)
+
+    def summary(self) -> dict[str, dict[str, float]]:
+        out = {}
+        for metric in METRICS:
+            values = np.asarray(self.episodes[metric], dtype=float)
+            if metric == "success":
+                out[metric] = _wilson(values)
+                continue
+            finite = values[np.isfinite(values)]
+            n = finite.size
+            mean = float(finite.mean()) if n else float("nan")
+            half = float(1.96 * finite.std(ddof=1) / math.sqrt(n)) if n > 1 else float("nan")
+            out[metric] = {"mean": mean, "ci_low": mean - half, "ci_high": mean + half, "n": n}
+        return out
+
+
+def _wilson(successes: np.ndarray) -> dict[str, float]:
+    n = successes.size
+    if n == 0:
+        return {"mean": float("nan"), "ci_low": float("nan"), "ci_high": float("nan"), "n": 0}
+    p = float(successes.mean())
+    z = 1.96
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return {"mean": p, "ci_low": centre - half, "ci_high": centre + half, "n": n}
+
+
+def run_policy(
+    policy: Any,
+    env_kwargs: dict,
+    episodes: int,
+    seed_base: int,
+    max_episode_steps: int,
+    chunk: int = 64,
+    progress=None,
+    trajectory_seed_index: int = 0,
+) -> PolicyResult:
+    """Play ``episodes`` episodes (seeds ``seed_base + k``) with ``policy``."""
+    from milligym.envs.vector import MilliGaitVectorEnv
+
+    out = {m: [] for m in METRICS}
+    out["simulation_failed"] = []
+    trajectory: dict[str, list] = {}
+    for start in range(0, episodes, chunk):
+        n = min(chunk, episodes - start)
+        venv = MilliGaitVectorEnv(
+            num_envs=n,
+            max_episode_steps=max_episode_steps,
+            **{"on_simulation_error": "truncate", **env_kwargs},
+        )
+        task = venv.task
+        seeds = [seed_base + start + k for k in range(n)]
+        obs, info = venv.reset(seed=seeds)
+        policy.reset(seed=seed_base + start, n_envs=n)
+        done = np.zeros(n, dtype=bool)
+        ret = np.zeros(n)
+        length = np.zeros(n, dtype=np.int64)
+        result = {k: np.full(n, np.nan) for k in METRICS}
+        failed = np.zeros(n, dtype=bool)
+        record = start <= trajectory_seed_index < start + n
+        lane_t = trajectory_seed_index - start
+        if record:
+            trajectory = {
+                "t_s": [0.0],
+                "distance_mm": [0.0],
+                "gait": [],
+                "frequency_hz": [],
+                "voltage_v": [],
+                "obstacles_mm": [
+                    [
+                        o.position_m * 1e3,
+                        o.height_m * 1e3,
+                        None if o.width_m is None else o.width_m * 1e3,
+                    ]
+                    for o in task.courses[lane_t].obstacles
+                ],
+                "goal_mm": task.courses[lane_t].goal_m * 1e3,
+            }
+        period = task.config.control_period_s
+        while not done.all():
+            actions = policy.act(obs, info)
+            obs, rewards, term, trunc, info = venv.step(actions)
+            live = ~done
+            ret[live] += rewards[live]
+            length[live] += 1
+            ended = live & (term | trunc)
+            if record and live[lane_t]:
+                trajectory["t_s"].append(float(length[lane_t] * period))
+                trajectory["distance_mm"].append(float(info["distance_m"][lane_t] * 1e3))
+                trajectory["gait"].append(str(info["gait"][lane_t]))
+                trajectory["frequency_hz"].append(float(info["frequency_hz"][lane_t]))
+                trajectory["voltage_v"].append(float(info["voltage_v"][lane_t]))
+            for lane in np.flatnonzero(ended):
+                dist = float(info["distance_m"][lane])
+                energy = float(info["episode_energy_j"][lane])
+                mass = task.lane_robots[lane].mass_kg
+                result["success"][lane] = float(term[lane])
+                result["time_to_goal_s"][lane] = length[lane] * period if term[lane] else np.nan
+                result["distance_mm"][lane] = dist * 1e3
+                result["energy_mj"][lane] = energy * 1e3
+                result["energy_per_m_j"][lane] = energy / dist if dist > 1e-4 else np.nan
+                result["eta"][lane] = mass * 9.81 * dist / (2 * energy) if energy > 0 else np.nan
+                result["return"][lane] = ret[lane]
+                failed[lane] = bool(info["simulation_failed"][lane])
+            done |= ended
+        for metric in METRICS:
+            out[metric].extend(result[metric].tolist())
+        out["simulation_failed"].extend(failed.tolist())
+        if progress is not None:
+            progress(n)
+        venv.close()
+    return PolicyResult(name=getattr(policy, "name", "policy"), episodes=out, trajectory=trajectory)
+
+
+def evaluate(
+    policies: list[Any],
+    *,
+    env_kwargs: dict | None = None,
+    episodes: int = 100,
+    seed_base: int = HELD_OUT_SEED_BASE,
+    max_episode_steps: int | None = None,
+    out_dir: str | Path | None = None,
+    overwrite: bool = False,
+    progress: bool = True,
+) -> dict[str, PolicyResult]:
+    """Evaluate policies (names, model paths or Policy objects) on the same seeds.
+
+    Names are resolved by :func:`agents.make_policy` (the oracle automatically gets the
+    privileged observation). Returns the per-policy results; with ``out_dir`` also writes
+    ``results.csv``, ``results.json`` and the figures (refusing to overwrite earlier
+    results unless ``overwrite``). Bad names, unreadable models or invalid kwargs raise
+    ``ValueError`` before any episode runs.
+    """
+    import gymnasium as gym
+
+    import milligym  # noqa: F401
+    from agents.registry import make_policy, needs_privileged
+    from milligym.envs.milli_gait import MilliGaitEnv
+
+    env_kwargs = dict(env_kwargs or {})
+    if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
+        raise ValueError(f"episodes must be a positive integer, got {episodes!r}")
+    if max_episode_steps is None:
+        max_episode_steps = gym.spec("MilliGait-v0").max_episode_steps
+    out_path = Path(out_dir) if out_dir is not None else None
+    if out_path is not None and (out_path / "results.json").exists() and not overwrite:
+        raise ValueError(
+            f"{out_path / 'results.json'} exists; choose another --out or pass "
+            "--overwrite to replace it"
+        )
+    # build everything first: errors before any episode runs
+    prepared = []
+    for item in policies:
+        kwargs = dict(env_kwargs)
+        if isinstance(item, str) and needs_privileged(item):
+            kwargs["obs_mode"] = "privileged"
+        probe = MilliGaitEnv(**kwargs)
+        policy = make_policy(item, probe) if isinstance(item, str) else item
+        prepared.append((policy, kwargs))
+    bar = _progress(len(prepared) * episodes, progress)
+    results: dict[str, PolicyResult] = {}
+    t0 = time.perf_counter()
+    for policy, kwargs in prepared:
+        res = run_policy(policy, kwargs, episodes, seed_base, max_episode_steps, progress=bar)
+        name = res.name
+        while name in results:
+            name += "'"
+        res.name = name
+        results[name] = res
+    bar(0, close=True)
+    seconds = time.perf_counter() - t0
+    if out_path is not None:
+        write_results(
+            results,
+            out_path,
+            {
+                "env_kwargs": {k: repr(v) for k, v in env_kwargs.items()},
+                "episodes": episodes,
+                "seed_base": seed_base,
+                "seeds": f"{seed_base}..{seed_base + episodes - 1}",
+                "max_episode_steps": max_episode_steps,
+                "seconds": seconds,
+            },
+        )
+    return results
+
+
+def _progress(total: int, enabled: bool):
+    if not enabled:
+        return lambda n, close=False: None
+    try:
+        from tqdm import tqdm
+
+        bar = tqdm(total=total, desc="episodes", unit="ep")
+
+        def update(n: int, close: bool = False) -> None:
+            bar.update(n)
+            if close:
+                bar.close()
+
+        return update
+    except ImportError:
+        return lambda n, close=False: None
+
+
+def summary_table(results: dict[str, PolicyResult]) -> list[dict[str, Any]]:
+    rows = []
+    for name, res in results.items():
+        row: dict[str, Any] = {"policy": name}
+        for metric, stats in res.summary().items():
+            row[metric] = stats["mean"]
+            row[metric + "_ci_low"] = stats["ci_low"]
+            row[metric + "_ci_high"] = stats["ci_high"]
+        rows.append(row)
+    return rows
+
+
+def write_results(results: dict[str, PolicyResult], out_dir: Path, meta: dict) -> None:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows = summary_table(results)
+    header = list(rows[0].keys())
+    lines = [",".join(header)]
+    for row in rows:
+        lines.append(",".join(_fmt(row[h]) for h in header))
+    atomic_write_text(out_dir / "results.csv", "\n".join(lines) + "\n")
+    payload = {
+        "meta": meta,
+        "summary": rows,
+        "episodes": {n: asdict(r) for n, r in results.items()},
+    }
+    atomic_write_json(out_dir / "results.json", payload)
+    plot_results(results, out_dir)
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    text = str(value)
+    return f'"{text}"' if "," in text else text
+
+
+def plot_results(results: dict[str, PolicyResult], out_dir: Path) -> list[Path]:
+    """Bar chart per metric with 95 % CIs, and one trajectory per policy (cf. Fig. 14)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(results)
+    summaries = [results[n].summary() for n in names]
+    fig, axes = plt.subplots(2, 4, figsize=(15, 6.5))
+    for ax, metric in zip(axes.ravel(), METRICS):
+        means = [s[metric]["mean"] for s in summaries]
+        err = [
+            [s[metric]["mean"] - s[metric]["ci_low"] for s in summaries],
+            [s[metric]["ci_high"] - s[metric]["mean"] for s in summaries],
+        ]
+        ax.bar(
+            range(len(names)),
+            np.nan_to_num(means),
+            yerr=np.nan_to_num(err),
+            capsize=4,
+            color="#4c78a8",
+        )
+        ax.set_xticks(range(len(names)))
+        ax.set_xticklabels([n[:14] for n in names], rotation=30, ha="right", fontsize=8)
+        ax.set_title(METRIC_LABELS[metric], fontsize=10)
+        ax.grid(axis="y", alpha=0.3)
+    axes.ravel()[-1].axis("off")
+    fig.tight_layout()
+    bars = out_dir / "metrics.png"
+    fig.savefig(bars, dpi=110)
+    plt.close(fig)
+    fig, axes = plt.subplots(
+        len(names), 1, figsize=(9, 1.9 * len(names) + 0.6), sharex=True, squeeze=False
+    )
+    colours = {"hop": "#4c9be8", "run": "#e8834c", "irregular": "#e8834c", "stand": "#cccccc"}
+    for ax, name in zip(axes[:, 0], names):
+        traj = results[name].trajectory
+        if not traj:
+            continue
+        t = np.asarray(traj["t_s"])
+        for k in range(len(traj["gait"])):
+            hop_drive = traj["frequency_hz"][k] < 50.0
+            ax.axvspan(
+                t[k], t[k + 1], color=colours["hop" if hop_drive else "run"], alpha=0.25, lw=0
+            )
+        ax.plot(t, traj["distance_mm"], color="k", lw=1.4)
+        for pos, height, _width in traj["obstacles_mm"]:
+            ax.axhline(pos, color="#7a4f2a", ls="--", lw=1)
+            ax.text(t[-1], pos, f" {height:.2f} mm", va="bottom", ha="right", fontsize=7)
+        ax.axhline(traj["goal_mm"], color="#2ca02c", lw=1.2)
+        ax.set_ylabel("mm")
+        ax.set_title(
+            f"{name}: position (shading: blue = hopping drive, orange = running)", fontsize=9
+        )
+    axes[-1, 0].set_xlabel("time (s)")
+    fig.tight_layout()
+    traj_path = out_dir / "trajectories.png"
+    fig.savefig(traj_path, dpi=110)
+    plt.close(fig)
+    return [bars, traj_path]
+
+
+def print_table(results: dict[str, PolicyResult], title: str = "") -> None:
+    """A terminal table (rich if installed)."""
+    cols = ("success", "time_to_goal_s", "distance_mm", "energy_mj", "energy_per_m_j", "return")
+    try:
+        from rich.console import Console
+        from rich.table import Table
+
+        table = Table(title=title or None)
+        table.add_column("policy")
+        for c in cols:
+            table.add_column(METRIC_LABELS[c], justify="right")
+        for name, res in results.items():
+            s = res.summary()
+            table.add_row(name, *[_cell(s[c], c) for c in cols])
+        Console().print(table)
+    except ImportError:
+        print(title)
+        for name, res in results.items():
+            s = res.summary()
+            print(name, " | ".join(f"{c}: {_cell(s[c], c)}" for c in cols))
+
+
+def _cell(stats: dict, metric: str) -> str:
+    mean, lo, hi = stats["mean"], stats["ci_low"], stats["ci_high"]
+    if not np.isfinite(mean):
+        return "-"
+    if metric == "success":
+        return f"{mean:.2f} [{lo:.2f}, {hi:.2f}]"
+    digits = 3 if abs(mean) < 10 else 1
+    return f"{mean:.{digits}f} ± {(hi - lo) / 2:.{digits}f}"
+
+
+def load_results(path: str | Path) -> dict:
+    return json.loads(Path(path).read_text())

@@ -1,0 +1,1 @@
+"""Training MilliGait-v0 agents with stable-baselines3 (used by ``train.py``)."""

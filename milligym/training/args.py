@@ -1,0 +1,127 @@
+"""``Args`` of train.py: a dataclass whose field docstrings become ``--help``."""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import inspect
+import textwrap
+from dataclasses import MISSING, dataclass, field, fields
+from typing import get_type_hints
+
+ALGOS = ("ppo", "sac", "td3", "a2c", "recurrentppo")
+
+
+@dataclass
+class Args:
+    """Train a stable-baselines3 agent on MilliGait-v0 (or any registered env id)."""
+
+    algo: str = "ppo"
+    """algorithm: ppo, sac, td3, a2c (stable-baselines3) or recurrentppo (sb3-contrib)"""
+    env_id: str = "MilliGait-v0"
+    """Gymnasium env id; MilliGait ids train on the native batched SB3 adapter"""
+    env_kwargs: list[str] = field(default_factory=list)
+    """env keyword arguments as key=value (Python literals), e.g. course='random'"""
+    n_envs: int | None = None
+    """parallel lanes (default: the algorithm's config file)"""
+    total_timesteps: int | None = None
+    """training budget in env steps (default: the algorithm's config file)"""
+    seed: int = 0
+    """seed of the model and of the training lanes"""
+    device: str = "cpu"
+    """torch device: cpu, cuda, cuda:1, auto"""
+    output_dir: str = "runs"
+    """folder under which the run folder is created"""
+    run_name: str | None = None
+    """name of the run folder (default: <algo>_<env>_seed<seed>)"""
+    resume: str | None = None
+    """continue from a run folder or checkpoint .zip (same timestep accounting)"""
+    hp: list[str] = field(default_factory=list)
+    """hyperparameter overrides as key=value, e.g. learning_rate=1e-4 n_steps=64"""
+    eval_freq: int | None = None
+    """evaluate on held-out seeds every this many env steps (default: config file)"""
+    eval_episodes: int = 32
+    """episodes per periodic evaluation"""
+    checkpoint_freq: int = 100_000
+    """save a checkpoint every this many env steps (the last 3 are kept)"""
+    normalize: bool | None = None
+    """observation and reward normalisation (VecNormalize; default: config file)"""
+    progress: bool = True
+    """show a progress bar"""
+    overwrite: bool = False
+    """allow writing into an existing run folder that is not being resumed"""
+
+
+def field_docs(cls: type) -> dict[str, str]:
+    """Attribute docstrings (the string literal after each field) of a dataclass."""
+    source = textwrap.dedent(inspect.getsource(cls))
+    tree = ast.parse(source).body[0]
+    docs: dict[str, str] = {}
+    body = tree.body
+    for node, nxt in zip(body, body[1:]):
+        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            if (
+                isinstance(nxt, ast.Expr)
+                and isinstance(nxt.value, ast.Constant)
+                and isinstance(nxt.value.value, str)
+            ):
+                docs[node.target.id] = nxt.value.value.strip()
+    return docs
+
+
+def _bool(text: str) -> bool:
+    lowered = text.lower()
+    if lowered in ("1", "true", "yes", "on"):
+        return True
+    if lowered in ("0", "false", "no", "off"):
+        return False
+    raise argparse.ArgumentTypeError(f"expected a boolean (true/false), got {text!r}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python train.py",
+        description=Args.__doc__,
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    docs = field_docs(Args)
+    hints = get_type_hints(Args)
+    for f in fields(Args):
+        flag = "--" + f.name.replace("_", "-")
+        default = f.default if f.default is not MISSING else f.default_factory()  # type: ignore
+        hint = str(hints[f.name])
+        kwargs: dict = {"default": default, "help": docs.get(f.name, "")}
+        if f.name == "algo":
+            kwargs["choices"] = ALGOS
+        if "list" in hint:
+            kwargs["nargs"] = "*"
+        elif "bool" in hint:
+            kwargs["type"] = _bool
+            kwargs["metavar"] = "BOOL"
+        elif "int" in hint:
+            kwargs["type"] = int
+        parser.add_argument(flag, **kwargs)
+    return parser
+
+
+def parse_args(argv: list[str] | None = None) -> Args:
+    namespace = build_parser().parse_args(argv)
+    return Args(**vars(namespace))
+
+
+def parse_key_values(items: list[str], what: str) -> dict:
+    """``["a=1", "b='x'"]`` -> ``{"a": 1, "b": "x"}`` (Python literals, else strings)."""
+    out: dict = {}
+    for item in items:
+        if "=" not in item:
+            raise ValueError(f"{what} entries must look like key=value, got {item!r}")
+        key, raw = item.split("=", 1)
+        key = key.strip()
+        if not key.isidentifier():
+            raise ValueError(f"{what}: {key!r} is not a valid keyword name")
+        try:
+            value = ast.literal_eval(raw)
+        except (ValueError, SyntaxError):
+            value = raw
+        out[key] = value
+    return out
