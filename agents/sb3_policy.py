@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from agents.base import Policy
+from milligym.training.io import stats_path
 
 ALGORITHMS = ("ppo", "sac", "td3", "a2c", "recurrentppo")
 
@@ -78,7 +79,12 @@ class SB3Policy(Policy):
         self.name = f"sb3:{algo}:{model_path.parent.name}"
         self.recurrent = _algo_class(algo).__name__ == "RecurrentPPO"
         self._norm = None
-        stats = run_dir / "vecnormalize.pkl"
+        stats = stats_path(model_path)
+        if config.get("normalize") and not stats.is_file():
+            raise ValueError(
+                f"{model_path} was trained with observation normalisation but "
+                f"its statistics {stats.name} are missing"
+            )
         if stats.is_file():
             try:
                 with stats.open("rb") as handle:

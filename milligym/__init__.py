@@ -30,7 +30,7 @@ def _register() -> None:
             id="MilliGait-v0",
             entry_point="milligym.envs.milli_gait:MilliGaitEnv",
             vector_entry_point="milligym.envs.vector:MilliGaitVectorEnv",
-            max_episode_steps=40,
+            max_episode_steps=56,
         )
 
 

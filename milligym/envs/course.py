@@ -9,12 +9,12 @@ from the robot's starting foot position (y = 0).
 Named courses (see ``docs/environment.md`` for how the heights were chosen):
 
 ========== ================================================================
-``flat``      300 mm of wood, nothing in the way
-``obstacles`` (default) 300 mm of wood, two 0.7 mm barriers (2 mm wide) at
-              90 and 200 mm
-``rough``     300 mm of wood with 15 um (sd) random height steps every 0.8 mm
-``mixed``     a 0.7 mm barrier at 70 mm, a 0.5 mm step up at 150 mm and back down
-              at 180 mm, a metal patch from 220 to 260 mm, 10 um roughness
+``flat``      600 mm of wood, nothing in the way
+``obstacles`` (default) 600 mm of wood, two 0.7 mm barriers (2 mm wide) at
+              150 and 400 mm
+``rough``     600 mm of wood with 15 um (sd) random height steps every 0.8 mm
+``mixed``     a 0.7 mm barrier at 150 mm, a 0.5 mm step up at 300 mm and back down
+              at 340 mm, a metal patch from 420 to 480 mm, 10 um roughness
 ``random``    drawn from the reset seed (distributions in :func:`random_course`)
 ========== ================================================================
 """
@@ -95,7 +95,7 @@ class Course:
     """
 
     name: str = "custom"
-    goal_m: float = 0.30
+    goal_m: float = 0.60
     obstacles: tuple[Obstacle, ...] = ()
     patches: tuple[Patch, ...] = ()
     base_surface: Surface | None = None
@@ -192,7 +192,7 @@ def obstacles() -> Course:
     return Course(
         name="obstacles",
         base_surface=WOOD,
-        obstacles=(Obstacle(0.090, 0.7e-3, 2e-3), Obstacle(0.200, 0.7e-3, 2e-3)),
+        obstacles=(Obstacle(0.150, 0.7e-3, 2e-3), Obstacle(0.400, 0.7e-3, 2e-3)),
     )
 
 
@@ -205,11 +205,11 @@ def mixed() -> Course:
         name="mixed",
         base_surface=WOOD,
         obstacles=(
-            Obstacle(0.070, 0.7e-3, 2e-3),
-            Obstacle(0.150, 0.5e-3, None),
-            Obstacle(0.180, -0.5e-3, None),
+            Obstacle(0.150, 0.7e-3, 2e-3),
+            Obstacle(0.300, 0.5e-3, None),
+            Obstacle(0.340, -0.5e-3, None),
         ),
-        patches=(Patch(0.220, 0.040, METAL),),
+        patches=(Patch(0.420, 0.060, METAL),),
         roughness_m=10e-6,
     )
 
@@ -218,10 +218,10 @@ def mixed() -> Course:
 class RandomCourseSpec:
     """Distributions of :func:`random_course` (all uniform, SI units)."""
 
-    goal_m: tuple[float, float] = (0.25, 0.35)
+    goal_m: tuple[float, float] = (0.50, 0.70)
     n_obstacles: tuple[int, int] = (1, 3)
-    first_obstacle_m: tuple[float, float] = (0.04, 0.12)
-    gap_m: tuple[float, float] = (0.05, 0.12)
+    first_obstacle_m: tuple[float, float] = (0.08, 0.20)
+    gap_m: tuple[float, float] = (0.10, 0.25)
     height_m: tuple[float, float] = (0.55e-3, 0.85e-3)
     width_m: tuple[float, float] = (1e-3, 3e-3)
     metal_patch_probability: float = 0.5

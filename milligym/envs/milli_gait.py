@@ -66,7 +66,7 @@ class MilliGaitEnv(gym.Env):
     ``reward = reward_progress + reward_energy`` with
     ``reward_progress = progress_weight x progress (mm)`` (CoM displacement along y in
     the period) and ``reward_energy = -energy_weight x charging energy (mJ)``; defaults
-    ``progress_weight=1`` per mm and ``energy_weight=0.3`` per mJ (the gait map's optimal
+    ``progress_weight=1`` per mm and ``energy_weight=0.5`` per mJ (the gait map's optimal
     run, 216 Hz / 60 V, costs ~0.37 mJ per mm, its optimal hop, 11.7 Hz / 170 V, ~0.43 mJ
     per mm). ``info`` holds both parts and ``progress_m``, ``energy_j``,
     ``cost_of_transport`` (paper eq. 21 over the period), ``gait`` (stand / hop / run /
@@ -84,12 +84,12 @@ class MilliGaitEnv(gym.Env):
 
     ## Episode End
     Terminated when the CoM crosses the goal line. Truncated by the time limit of the
-    registration (``max_episode_steps=40``: 20 s at the default 0.5 s period; pass
+    registration (``max_episode_steps=56``: 28 s at the default 0.5 s period; pass
     ``max_episode_steps`` to ``gymnasium.make`` when changing ``control_period_s``).
 
     ## Arguments
     ``gymnasium.make("MilliGait-v0", robot="biped", course="obstacles",
-    control_period_s=0.5, energy_weight=0.3, progress_weight=1.0,
+    control_period_s=0.5, energy_weight=0.5, progress_weight=1.0,
     action_mode="normalized", frequency_range_hz=(1, 400), voltage_range_v=(0, 200),
     obs_mode="blind", history_length=4, sensor_noise=0.0, fabrication_spread=0.05,
     randomize=False,
@@ -115,7 +115,7 @@ class MilliGaitEnv(gym.Env):
         course: str | Course = "obstacles",
         *,
         control_period_s: float = 0.5,
-        energy_weight: float = 0.3,
+        energy_weight: float = 0.5,
         progress_weight: float = 1.0,
         action_mode: str = "normalized",
         frequency_range_hz: tuple[float, float] = (1.0, 400.0),

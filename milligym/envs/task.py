@@ -26,7 +26,7 @@ from milligym.physics.tables import internal_dim
 ACTION_MODES = ("normalized", "physical")
 ERROR_MODES = ("raise", "truncate")
 OBS_MODES = ("blind", "privileged")
-DEFAULT_HORIZON_STEPS = 40
+DEFAULT_HORIZON_STEPS = 56
 
 BLIND_FEATURES = (
     ("progress_mm", "forward CoM progress over the last control period", "mm"),
@@ -52,7 +52,7 @@ class TaskConfig:
     robot: str | Robot = "biped"
     course: str | Course = "obstacles"
     control_period_s: float = 0.5
-    energy_weight: float = 0.3
+    energy_weight: float = 0.5
     progress_weight: float = 1.0
     action_mode: str = "normalized"
     frequency_range_hz: tuple[float, float] = (1.0, 400.0)

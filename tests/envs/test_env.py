@@ -31,7 +31,7 @@ def test_make_without_import_string():
     env = gym.make("milligym:MilliGait-v0")
     obs, info = env.reset(seed=1)
     assert env.observation_space.contains(obs)
-    assert env.spec.max_episode_steps == 40
+    assert env.spec.max_episode_steps == 56
 
 
 def _rollout(env, seed, n_steps=12, policy=None):
@@ -117,7 +117,7 @@ def test_observations_inside_space_and_reward_parts():
         assert isinstance(reward, float) and isinstance(term, bool)
         assert reward == pytest.approx(info["reward_progress"] + info["reward_energy"])
         assert info["reward_progress"] == pytest.approx(1e3 * info["progress_m"])
-        assert info["reward_energy"] == pytest.approx(-0.3 * 1e3 * info["energy_j"])
+        assert info["reward_energy"] == pytest.approx(-0.5 * 1e3 * info["energy_j"])
         if term or trunc:
             break
 

@@ -25,7 +25,7 @@ def test_same_step_reset_and_terminal_observation():
 
 
 def test_lanes_match_single_env():
-    venv = MilliGaitSB3VecEnv(num_envs=2, max_episode_steps=40, seed=3)
+    venv = MilliGaitSB3VecEnv(num_envs=2, max_episode_steps=56, seed=3)
     obs = venv.reset()
     env = gym.make("MilliGait-v0")
     single, _ = env.reset(seed=4)

@@ -1,0 +1,166 @@
+"""train.py smoke runs (a few hundred steps per algorithm), resume, and evaluate on it."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _train(tmp_path, *extra, name="run"):
+    cmd = [
+        sys.executable,
+        str(ROOT / "train.py"),
+        "--output-dir",
+        str(tmp_path),
+        "--run-name",
+        name,
+        "--n-envs",
+        "4",
+        "--eval-freq",
+        "128",
+        "--eval-episodes",
+        "2",
+        "--checkpoint-freq",
+        "128",
+        "--progress",
+        "false",
+        *extra,
+    ]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+
+
+@pytest.mark.parametrize(
+    ("algo", "extra"),
+    [
+        ("ppo", ["--hp", "n_steps=32", "batch_size=64"]),
+        ("a2c", []),
+        ("sac", ["--hp", "learning_starts=64"]),
+        ("td3", ["--hp", "learning_starts=64"]),
+        ("recurrentppo", ["--hp", "n_steps=32", "batch_size=64"]),
+    ],
+)
+def test_train_each_algorithm_writes_a_run_folder(tmp_path, algo, extra):
+    proc = _train(tmp_path, "--algo", algo, "--total-timesteps", "256", *extra, name=algo)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    run = tmp_path / algo
+    for name in (
+        "model.zip",
+        "model.vecnormalize.pkl",
+        "best_model.zip",
+        "config.json",
+        "summary.json",
+    ):
+        assert (run / name).is_file(), name
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["status"] == "finished" and summary["timesteps"] >= 256
+    config = json.loads((run / "config.json").read_text())
+    assert config["algo"] == algo and config["eval_seed_base"] == 900_000
+
+
+def test_resume_continues_the_timestep_count(tmp_path):
+    proc = _train(tmp_path, "--total-timesteps", "256", "--hp", "n_steps=32", "batch_size=64")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    proc = _train(tmp_path, "--resume", str(tmp_path / "run"), "--total-timesteps", "512")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["timesteps"] >= 512 and summary["resumed_from"]
+
+
+def test_existing_run_folder_is_not_overwritten(tmp_path):
+    assert (
+        _train(
+            tmp_path, "--total-timesteps", "128", "--hp", "n_steps=32", "batch_size=64"
+        ).returncode
+        == 0
+    )
+    proc = _train(tmp_path, "--total-timesteps", "128")
+    assert proc.returncode == 2 and "exists" in proc.stderr
+
+
+def test_evaluate_loads_what_train_saved(tmp_path):
+    assert (
+        _train(
+            tmp_path, "--total-timesteps", "256", "--hp", "n_steps=32", "batch_size=64"
+        ).returncode
+        == 0
+    )
+    proc = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "evaluate.py"),
+            "--policies",
+            "naive",
+            str(tmp_path / "run"),
+            "--episodes",
+            "2",
+            "--out",
+            str(tmp_path / "eval"),
+            "--no-progress",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    data = json.loads((tmp_path / "eval" / "results.json").read_text())
+    assert any(name.startswith("sb3:ppo") for name in data["episodes"])
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--algo", "dqn"], "invalid choice"),
+        (["--env-kwargs", "course"], "key=value"),
+        (["--env-id", "NoSuchEnv-v9"], "not registered"),
+        (["--total-timesteps", "-5"], "must be a positive integer"),
+        (["--device", "tpu"], "--device must be"),
+    ],
+)
+def test_train_bad_options(tmp_path, argv, message):
+    proc = _train(tmp_path, *argv)
+    assert proc.returncode == 2
+    assert message in proc.stderr
+
+
+def test_rl_zoo3_runs_a_few_steps(tmp_path):
+    pytest.importorskip("rl_zoo3")
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "rl_zoo3.train",
+            "--algo",
+            "ppo",
+            "--env",
+            "MilliGait-v0",
+            "--gym-packages",
+            "milligym",
+            "--conf-file",
+            "milligym.training.zoo.ppo",
+            "--n-timesteps",
+            "256",
+            "--log-folder",
+            str(tmp_path / "zoo"),
+            "--eval-freq",
+            "-1",
+            "--hyperparams",
+            "n_envs:2",
+            "n_steps:64",
+            "batch_size:64",
+            "--seed",
+            "1",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stdout[-1500:] + proc.stderr[-1500:]
+    assert list((tmp_path / "zoo").rglob("*.zip"))
