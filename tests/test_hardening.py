@@ -1,7 +1,6 @@
 """Hardening: determinism across processes and thread counts, atomic writes, kill +
 resume, long runs (the long ones are marked slow: ``python -m pytest -m slow``)."""
 
-import hashlib
 import json
 import os
 import signal
