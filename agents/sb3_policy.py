@@ -99,6 +99,7 @@ class SB3Policy(Policy):
             )
         self._state = None
         self._episode_start = None
+        self._grid = config.get("action_grid")
 
     def reset(self, seed: int | None = None, n_envs: int = 1) -> None:
         super().reset(seed, n_envs)
@@ -122,6 +123,13 @@ class SB3Policy(Policy):
                 obs, state=self._state, episode_start=self._episode_start, deterministic=True
             )
             self._episode_start = np.zeros(obs.shape[0], dtype=bool)
-            return action
+            return self._to_env(action)
         action, _ = self.model.predict(obs, deterministic=True)
-        return action
+        return self._to_env(action)
+
+    def _to_env(self, action):
+        if self._grid is None:
+            return action
+        from milligym.training.grid import grid_to_action
+
+        return grid_to_action(self.config, self._grid, action)

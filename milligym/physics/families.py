@@ -127,6 +127,83 @@ BIPED_PARAMETERS = (
     Parameter("mode1_gain_scale", 0.7, 1.3, 1.0),
 )
 
+
+def multi_leg(
+    *,
+    mass_kg: float = 1.2e-3,
+    n_pzt: int = 3,
+    mode1_mass_ratio: float = 0.3,
+    mode1_pinned_hz: float = 230.0,
+    mode1_zeta: float = 0.08,
+    mode1_gain_mnpv: float = 2.0,
+    mode1_angle_deg: float = 80.0,
+    mode2_mass_ratio: float = 0.1,
+    mode2_pinned_hz: float = 350.0,
+    mode2_zeta: float = 0.05,
+    mode2_gain_ratio: float = 0.3,
+    mode2_angle_deg: float = -5.0,
+    friction: float = 0.5,
+    body_length_m: float = 21e-3,
+    name: str = "hexapod",
+) -> Robot:
+    """Cascaded leg modules (the paper's 4- and 6-leg robots, Sec. 2 and 6.2).
+
+    Two collective leg modes given by their pinned-foot frequencies (the paper's "first and
+    second natural frequency ~230 Hz, 350 Hz" of the six-leg robot), modal mass ratios,
+    damping ratios, foot directions from horizontal, mode 1's actuation gain (mN/V, all PZTs
+    together) and mode 2's gain relative to it; ``n_pzt`` elements of Table 2's 4 nF.
+    """
+    mode1 = _mode_from_pinned(
+        mass_kg,
+        mode1_mass_ratio,
+        mode1_pinned_hz,
+        mode1_zeta,
+        mode1_gain_mnpv * 1e-3,
+        mode1_angle_deg,
+    )
+    mode2 = _mode_from_pinned(
+        mass_kg,
+        mode2_mass_ratio,
+        mode2_pinned_hz,
+        mode2_zeta,
+        mode1_gain_mnpv * 1e-3 * mode2_gain_ratio,
+        mode2_angle_deg,
+    )
+    return Robot(
+        name=name,
+        mass_kg=mass_kg,
+        modes=(mode1, mode2),
+        capacitance_f=4e-9,
+        n_pzt=n_pzt,
+        max_voltage_v=200.0,
+        reference_voltage_v=100.0,
+        surface=Surface(cor=0.588, friction=friction, name="wood"),
+        body_length_m=body_length_m,
+        body_height_m=3.0e-3,
+        source="multi_leg family (milligym.physics.families)",
+    )
+
+
+HEXAPOD_PARAMETERS = (
+    Parameter("mode1_mass_ratio", 0.05, 0.6, 0.3, log=True),
+    Parameter("mode1_pinned_hz", 180.0, 290.0, 230.0),
+    Parameter("mode1_zeta", 0.02, 0.3, 0.08, log=True),
+    Parameter("mode1_gain_mnpv", 0.3, 6.0, 2.0, log=True),
+    Parameter("mode1_angle_deg", 50.0, 89.0, 80.0),
+    Parameter("mode2_mass_ratio", 0.02, 0.4, 0.1, log=True),
+    Parameter("mode2_pinned_hz", 290.0, 420.0, 350.0),
+    Parameter("mode2_zeta", 0.02, 0.3, 0.05, log=True),
+    Parameter("mode2_gain_ratio", -1.0, 1.0, 0.3),
+    Parameter("mode2_angle_deg", -35.0, 35.0, -5.0),
+    Parameter("friction", 0.2, 1.2, 0.5, log=True),
+)
+
+
+def multi_leg_hexapod(**params: float) -> Robot:
+    return multi_leg(**params)
+
+
 FAMILIES = {
     "biped": (two_mode_biped, BIPED_PARAMETERS, "paper_biped"),
+    "hexapod": (multi_leg_hexapod, HEXAPOD_PARAMETERS, "paper_hexapod"),
 }

@@ -46,6 +46,10 @@ class Args:
     """save a checkpoint every this many env steps (the last 3 are kept)"""
     normalize: bool | None = None
     """observation and reward normalisation (VecNormalize; default: config file)"""
+    init_action: str = "run"
+    """continuous-action algorithms on MilliGait ids: initial policy mean 'run' (the
+    robot's optimal running excitation, the paper's default operating point), 'hop' or
+    'none' (mean 0); ignored with an action grid (see milligym/training/grid.py)"""
     progress: bool = True
     """show a progress bar"""
     overwrite: bool = False

@@ -88,6 +88,8 @@ def resolve(args: Args) -> dict:
         value = getattr(args, name)
         if value is not None and value < 1:
             raise ValueError(f"--{name.replace('_', '-')} must be a positive integer, got {value}")
+    if args.init_action not in ("run", "hop", "none"):
+        raise ValueError(f"--init-action must be run, hop or none, got {args.init_action!r}")
     if args.eval_episodes < 1 or args.checkpoint_freq < 1:
         raise ValueError("--eval-episodes and --checkpoint-freq must be positive integers")
     return {
@@ -102,7 +104,9 @@ def resolve(args: Args) -> dict:
         "eval_freq": args.eval_freq or hp["eval_freq"],
         "eval_episodes": args.eval_episodes,
         "checkpoint_freq": args.checkpoint_freq,
+        "init_action": args.init_action,
         "policy": hp["policy"],
+        "action_grid": hp.get("action_grid"),
         "hyperparams": kwargs,
         "train_seed": args.seed * TRAIN_SEED_STRIDE,
         "eval_seed_base": EVAL_SEED_BASE,
@@ -178,6 +182,13 @@ def train(args: Args) -> Path:
     )
     venv = VecMonitor(venv)
     eval_env = VecMonitor(eval_env)
+    grid = config.get("action_grid")
+    if grid is not None and is_milligait(config["env_id"]):
+        from milligym.training import grid as action_grid
+
+        task_cfg = venv.venv.task.config
+        venv = action_grid.wrap(venv, task_cfg, grid)
+        eval_env = action_grid.wrap(eval_env, task_cfg, grid)
     if config["normalize"]:
         gamma = config["hyperparams"].get("gamma", 0.99)
         if resume_from is not None and stats_path(resume_from).is_file():
@@ -199,6 +210,8 @@ def train(args: Args) -> Path:
             verbose=0,
             **config["hyperparams"],
         )
+    if resume_from is None and grid is None:
+        initialise_policy_mean(model, venv, config.get("init_action", "none"))
     start_steps = int(model.num_timesteps)
     remaining = max(0, int(config["total_timesteps"]) - start_steps)
 
@@ -315,6 +328,54 @@ def train(args: Args) -> Path:
     venv.close()
     eval_env.close()
     return run_dir
+
+
+def initial_action(venv, which: str):
+    """The normalised action of the robot's optimal running / hopping excitation."""
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    inner = venv
+    while isinstance(inner, VecEnvWrapper):
+        inner = inner.venv
+    task = getattr(inner, "task", None)
+    if task is None or which == "none":
+        return None
+    from agents.base import optimal_excitations
+
+    best = optimal_excitations(task.config.robot.name, task.config.robot)
+    f, v = best["running" if which == "run" else "hopping"]
+    if task.config.action_mode == "physical":
+        return np.array([f, v], dtype=np.float32)
+    return task.to_normalized(f, v).astype(np.float32)
+
+
+def initialise_policy_mean(model, venv, which: str) -> None:
+    """Start the policy's mean action at a known gait (exploration prior).
+
+    The resonant running band is narrow (about 195-240 Hz, 3 % of the log-frequency axis)
+    and the fast fixed hop is a strong local optimum: started at mean 0 (20 Hz, 100 V),
+    PPO's exploration noise collapses onto that hop before it finds running. Zero-ish
+    weights and a bias at the optimal running action make the initial policy run
+    everywhere while keeping its full exploration noise.
+    """
+    import torch
+
+    target = initial_action(venv, which)
+    if target is None:
+        return
+    policy = model.policy
+    head = getattr(policy, "action_net", None)
+    if head is None:  # SAC / TD3: the actor's last layer
+        actor = getattr(policy, "actor", None)
+        head = getattr(actor, "mu", None)
+        if isinstance(head, torch.nn.Sequential):
+            head = [m for m in head if isinstance(m, torch.nn.Linear)][-1]
+        target = np.arctanh(np.clip(target, -0.999, 0.999))  # squashed (tanh) actors
+    if not isinstance(head, torch.nn.Linear):
+        return
+    with torch.no_grad():
+        head.weight.mul_(0.01)
+        head.bias.copy_(torch.as_tensor(target, dtype=head.bias.dtype))
 
 
 def save_checkpoint(model, norm, run_dir: Path, steps: int) -> Path:
