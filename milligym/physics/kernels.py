@@ -286,11 +286,12 @@ def _pin_body_to_foot(tb, gr, x, ix, i, n):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _signed_energy(tb, i, v_from, v_to, duration_to_next):
-    """Charging energy (J) of one drive switch from v_from to v_to (V).
+    """Charging energy (J) of one drive switch to v_to (V) from the capacitor voltage v_from.
 
-    Bipolar (resistive charging of the PZT capacitance C): 1/2 C (dV)^2; with a
-    first-order drive of time constant tau the capacitor only gets part of the way in
-    the time T to the next switch, and the resistor dissipates 1/2 C dV^2 (1 - e^-2T/tau).
+    Bipolar (resistive charging of the PZT capacitance C): 1/2 C (dV)^2 with dV the jump
+    between the capacitor's actual voltage and the new level; with a first-order drive
+    of time constant tau the capacitor only gets part of the way in the time T to the
+    next switch, and the resistor dissipates 1/2 C dV^2 (1 - e^-2T/tau).
     Literal (paper eq. 20): 1/2 C V^2 per switch.
     """
     c = tb.scalars[i, T_CAPACITANCE]
@@ -792,8 +793,15 @@ def _enter_stick(tb, gr, x, ix, i, n):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _touchdown(tb, gr, x, ix, i, n, stats):
-    """Impact map (model.md 7, extensions.md 5) at a touchdown on segment seg."""
+    """Impact map (model.md 7, extensions.md 5) at a touchdown on segment seg.
+
+    A foot pressed against a face (wall contact) that touches down lands in the corner: the
+    face takes the tangential impulse and the impact is plastic, the foot stays pinned
+    there (stick with the face flag), instead of a free-foot rebound whose tangential
+    coupling would drive it back into the face at once.
+    """
     seg = ix[i, I_SEG]
+    in_corner = ix[i, I_MODE] == WALL
     surf = gr.layout[i, GL_SURF + seg]
     cor = tb.surfaces[i, SF_COR, surf]
     mu_imp = tb.surfaces[i, SF_MU_IMP, surf]
@@ -801,13 +809,15 @@ def _touchdown(tb, gr, x, ix, i, n, stats):
     x[i, X_Z] = h + _dot_q(tb, M_EZ, x, i, n, X_Q)  # snap the foot onto the ground
     vfy, vfz = _foot_velocity(tb, x, i, n)
     ke0 = _kinetic_energy(tb, x, i, n)
-    plastic = vfz >= 0.0 or cor * abs(vfz) < tb.scalars[i, T_V_STICK]
+    plastic = in_corner or vfz >= 0.0 or cor * abs(vfz) < tb.scalars[i, T_V_STICK]
     dvy = -vfy
     dvz = -vfz if plastic else -(1.0 + cor) * vfz
     py = tb.scalars[i, T_WINV + 0] * dvy + tb.scalars[i, T_WINV + 1] * dvz
     pz = tb.scalars[i, T_WINV + 2] * dvy + tb.scalars[i, T_WINV + 3] * dvz
     sliding = False
-    if math.isinf(mu_imp):
+    if in_corner:
+        pass  # the face supplies whatever tangential impulse stops the foot
+    elif math.isinf(mu_imp):
         if pz < 0.0:
             stats[i, S_CONE_FAIL] += 1.0
             py = 0.0
@@ -1611,7 +1621,7 @@ def _advance_lane(
     level = volt_v if positive_half else -volt_v
     if level != x[i, X_VCMD]:
         to_next = ((math.pi - theta) if positive_half else (_TWO_PI - theta)) / omega
-        stats[i, S_ENERGY] += _signed_energy(tb, i, x[i, X_VCMD], level, to_next)
+        stats[i, S_ENERGY] += _signed_energy(tb, i, x[i, X_U], level, to_next)
         stats[i, S_SWITCHES] += 1.0
         x[i, X_VCMD] = level
         st = _resolve_contact(
@@ -1656,7 +1666,7 @@ def _advance_lane(
             stats[i, S_DOWN] += 1.0
             if at_rest:
                 stats[i, S_DOWN_REST] += 1.0
-        stats[i, S_ENERGY] += _signed_energy(tb, i, old, new, math.pi / omega)
+        stats[i, S_ENERGY] += _signed_energy(tb, i, x[i, X_U], new, math.pi / omega)
         stats[i, S_SWITCHES] += 1.0
         x[i, X_VCMD] = new
         st = _resolve_contact(
