@@ -126,16 +126,28 @@ def test_million_steps_no_memory_growth_no_slowdown(flavour):
     n = 250
     if flavour == "vector":
         env = gym.make_vec(
-            "MilliGait-v0", num_envs=n, randomize=True, control_period_s=0.05, max_episode_steps=40
+            "MilliGait-v0",
+            num_envs=n,
+            randomize=True,
+            control_period_s=0.05,
+            max_episode_steps=40,
+            on_simulation_error="truncate",
         )
+        task = env.unwrapped.task
         env.reset(seed=0)
         step = env.step
     else:
         from milligym.envs.sb3 import MilliGaitSB3VecEnv
 
         env = MilliGaitSB3VecEnv(
-            num_envs=n, seed=0, randomize=True, control_period_s=0.05, max_episode_steps=40
+            num_envs=n,
+            seed=0,
+            randomize=True,
+            control_period_s=0.05,
+            max_episode_steps=40,
+            on_simulation_error="truncate",
         )
+        task = env.task
         env.reset()
 
         def step(a):
@@ -157,10 +169,12 @@ def test_million_steps_no_memory_growth_no_slowdown(flavour):
     last = np.median(timings[-total // 10 :])
     print(
         f"{flavour}: {total * n} steps, RSS {rss[0]:.0f} -> {rss[1]:.0f} MB, "
-        f"median step {first * 1e3:.2f} -> {last * 1e3:.2f} ms"
+        f"median step {first * 1e3:.2f} -> {last * 1e3:.2f} ms, "
+        f"{task.error_count} lane-steps truncated by a simulation error"
     )
     assert rss[1] - rss[0] < 50.0
     assert last < 1.5 * first
+    assert task.error_count <= 1e-5 * total * n  # rare contact paradoxes, truncated
 
 
 @pytest.mark.slow

@@ -76,8 +76,7 @@ def test_simulator_invariants(data):
     robot = data.draw(robots())
     terrain = data.draw(terrains(robot.surface))
     try:
-        sim = BatchSimulator([robot], terrain, parallel=False, max_events=20000,
-                             diagnostics=True)
+        sim = BatchSimulator([robot], terrain, parallel=False, max_events=20000, diagnostics=True)
     except ValueError as error:
         # ill-posed parameter sets (Painleve slip) are refused up front, by design
         assert "Painleve" in str(error) or "ill-posed" in str(error) or "friction" in str(error)

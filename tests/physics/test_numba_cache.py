@@ -45,8 +45,14 @@ def test_every_jitted_function_lives_in_the_kernel_module():
 
 
 SCRIPT = textwrap.dedent("""
+    import sys
+    # import the copied package, not an editable install (its finder sits on meta_path)
+    sys.meta_path = [f for f in sys.meta_path
+                     if "__editable__" not in getattr(type(f), "__module__", "")]
+    sys.path.insert(0, sys.argv[1])
     import milligym
-    r = milligym.simulate("table2", 2.0, 160.0, 1.2)
+    assert milligym.__file__.startswith(sys.argv[1]), milligym.__file__
+    r = milligym.simulate("table2", 2.0, 160.0, 2.0)
     print(repr(r.energy_j))
 """)
 
@@ -65,7 +71,11 @@ def test_edited_helper_is_recompiled(tmp_path):
 
     def run() -> float:
         proc = subprocess.run(
-            [sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env, timeout=900
+            [sys.executable, "-c", SCRIPT, str(tmp_path / "src")],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=900,
         )
         assert proc.returncode == 0, proc.stderr[-2000:]
         return float(proc.stdout.strip().splitlines()[-1])
