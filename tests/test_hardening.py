@@ -38,6 +38,18 @@ def _rollout_hash(threads: int) -> str:
     return proc.stdout.strip().splitlines()[-1]
 
 
+@pytest.mark.slow
+def test_same_results_with_a_cold_numba_cache(tmp_path):
+    """A fresh cache directory (everything recompiled) gives the same bits as the warm one."""
+    warm = _rollout_hash(2)
+    env = {**os.environ, "NUMBA_NUM_THREADS": "2", "NUMBA_CACHE_DIR": str(tmp_path / "cold")}
+    proc = subprocess.run(
+        [sys.executable, "-c", ROLLOUT], capture_output=True, text=True, env=env, timeout=900
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.strip().splitlines()[-1] == warm
+
+
 def test_same_seed_same_results_across_processes_and_thread_counts():
     a = _rollout_hash(2)
     b = _rollout_hash(2)
