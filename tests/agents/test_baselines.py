@@ -102,3 +102,19 @@ def test_gait_map_maxima_on_a_small_grid():
     assert result.eta.shape == (2, 4)
     with pytest.raises(ValueError, match="voltages_v must be"):
         gait_map("biped", [2.0], [500.0], progress=False)
+
+
+def test_corrupt_model_and_config_files(tmp_path, env):
+    bad = tmp_path / "model.zip"
+    bad.write_bytes(b"not a zip archive")
+    with pytest.raises(ValueError, match="not a stable-baselines3 zip archive"):
+        make_policy(str(bad), env)
+    run = tmp_path / "run"
+    run.mkdir()
+    import zipfile
+
+    with zipfile.ZipFile(run / "model.zip", "w") as archive:
+        archive.writestr("data", "{}")
+    (run / "config.json").write_text("{broken")
+    with pytest.raises(ValueError, match="config.json is not valid JSON"):
+        make_policy(str(run), env)
