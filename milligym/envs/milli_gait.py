@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from milligym.envs.course import Course, RandomCourseSpec
-from milligym.envs.task import BLIND_FEATURES, GaitTask, TaskConfig
+from milligym.envs.task import GaitTask, TaskConfig
 from milligym.physics.robot import Robot
 
 
@@ -241,4 +241,4 @@ def _render_fps(control_period_s: float) -> int:
     return max(1, int(round(1.0 / float(control_period_s))))
 
 
-__all__ = ["BLIND_FEATURES", "MilliGaitEnv"]
+__all__ = ["MilliGaitEnv"]

@@ -28,10 +28,6 @@ ERROR_MODES = ("raise", "truncate")
 OBS_MODES = ("blind", "privileged")
 DEFAULT_HORIZON_STEPS = 56
 
-BLIND_FEATURES = (
-    ("progress_mm", "forward CoM progress over the last control period", "mm"),
-    ("speed_mmps", "mean forward speed over the last control period", "mm/s"),
-)
 PRIVILEGED_FEATURES = (
     (
         "obstacle_distance_mm",

@@ -34,7 +34,7 @@ PHASE_FLIGHT = 0
 PHASE_STICK = 1
 
 
-PHASE_WALL = 2
+PHASE_WALL = K.PHASE_WALL
 
 
 def slip_phase(surface_index: int, slip_sign: int) -> int:

@@ -10,7 +10,6 @@ import os
 import time
 
 import numpy as np
-import pytest
 from hypothesis import HealthCheck, given, reject, settings
 from hypothesis import strategies as st
 
@@ -149,9 +148,3 @@ def test_env_observations_stay_in_space(seed, course, randomize, period):
         assert math.isfinite(reward) and info["energy_j"] >= 0.0
         if term or trunc:
             break
-
-
-@pytest.mark.slow
-def test_long_profile_marker():
-    """The long profile runs with MILLIGYM_FUZZ=long (see module docstring)."""
-    assert LONG or True
