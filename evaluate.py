@@ -17,6 +17,8 @@ SUITE_COURSES = ("obstacles", "random", "mixed")
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from milligym.backends import add_backend_arguments
+
     parser = argparse.ArgumentParser(prog="python evaluate.py", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policies", nargs="+", default=["naive", "run", "hop", "random",
@@ -36,14 +38,23 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--overwrite", action="store_true",
                         help="replace results already in --out")
     parser.add_argument("--no-progress", action="store_true")
+    add_backend_arguments(parser)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
+    from milligym.backends import backend_from_args
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    with backend_from_args(args, parser) as backend:
+        return _run(args, backend)
+
+
+def _run(args, backend) -> int:
     from milligym.evaluation import HELD_OUT_SEED_BASE, evaluate, print_table
     from milligym.training.args import parse_key_values
 
-    args = build_parser().parse_args(argv)
     try:
         env_kwargs = parse_key_values(args.env_kwargs, "--env-kwargs")
         if args.course:
@@ -54,12 +65,12 @@ def main(argv: list[str] | None = None) -> int:
             env_kwargs["randomize"] = True
         seed_base = HELD_OUT_SEED_BASE if args.seed_base is None else args.seed_base
         if args.suite == "standard":
-            return run_suite(args, env_kwargs, seed_base)
+            return run_suite(args, env_kwargs, seed_base, backend)
         print(f"held-out seeds {seed_base}..{seed_base + args.episodes - 1} (training uses "
               f"seeds < 900,000); env kwargs {env_kwargs or '(defaults)'}")
         results = evaluate(args.policies, env_kwargs=env_kwargs, episodes=args.episodes,
                            seed_base=seed_base, out_dir=args.out, overwrite=args.overwrite,
-                           progress=not args.no_progress)
+                           progress=not args.no_progress, backend=backend)
     except ValueError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
@@ -69,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def run_suite(args, env_kwargs: dict, seed_base: int) -> int:
+def run_suite(args, env_kwargs: dict, seed_base: int, backend=None) -> int:
     from milligym.evaluation import evaluate, print_table, summary_table
     from milligym.training.io import atomic_write_text
 
@@ -81,7 +92,7 @@ def run_suite(args, env_kwargs: dict, seed_base: int) -> int:
             out = args.out / label.replace(" +", "_")
             results = evaluate(args.policies, env_kwargs=kwargs, episodes=args.episodes,
                                seed_base=seed_base, out_dir=out, overwrite=args.overwrite,
-                               progress=not args.no_progress)
+                               progress=not args.no_progress, backend=backend)
             print_table(results, title=label)
             for row in summary_table(results):
                 rows.append({"config": label, **row})

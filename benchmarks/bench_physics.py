@@ -25,11 +25,16 @@ Sections (see the printed table):
 5. A solve_ivp implementation of the same model (``solve_ivp_model.py``): tolerance for
    1 % agreement with milligym at 2 Hz/160 V, agreement, and milligym's speedup.
 6. JIT cost in a fresh process, cold numba cache and warm.
+7. Cost of each model extension: CPU per simulated second (and per piece) of ``table2``
+   with Coulomb slip, with actuator lag, and of the two-mode ``biped`` with and without
+   lag, against single-mode ``table2`` at 2/20/200 Hz (target: two modes and slip
+   <= 2x the single-mode kernel per simulated second).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import hashlib
 import json
 import math
@@ -52,6 +57,7 @@ import solve_ivp_model  # noqa: E402
 import milligym  # noqa: E402
 from milligym.physics import (  # noqa: E402
     BatchSimulator,
+    Robot,
     SimulationError,
     Simulator,
     gait,
@@ -929,6 +935,55 @@ def bench_jit(rep: Report, cfg: dict, results: dict) -> None:
     )
 
 
+# ----------------------------------------------------------------------------- section 7
+def extension_variants() -> dict[str, Robot]:
+    """table2 and each extension switched on (the calibrated biped has 2 modes + slip)."""
+    table2 = get_robot("table2")
+    biped = get_robot("biped")
+    return {
+        "table2 (1 mode, no slip)": table2,
+        "+ Coulomb slip (mu 0.5)": table2.replace(
+            surface=dataclasses.replace(table2.surface, friction=0.5)
+        ),
+        "+ actuator lag (tau 50 us)": table2.replace(actuator_tau_s=50e-6),
+        "biped (2 modes + slip)": biped,
+        "biped + actuator lag (tau 50 us)": biped.replace(actuator_tau_s=50e-6),
+    }
+
+
+def bench_extensions(rep: Report, cfg: dict, results: dict) -> None:
+    sec = "7. Cost of each extension (kernel only, serial, CPU per simulated second)"
+    dur = cfg["dur_1"]
+    out: dict[str, dict] = {}
+    base_cost: dict[float, float] = {}
+    for label, robot in extension_variants().items():
+        out[label] = {}
+        for f, v in ((2.0, 160.0), (20.0, 160.0), (200.0, 100.0)):
+            transient, _ = averaging_window(f, 10.0)
+            b = BatchSimulator([robot], parallel=False)
+            cost = best_cpu(
+                lambda b=b, f=f, v=v, tr=transient: timed_run(b, f, v, tr, dur)[0],
+                cfg["repeats"],
+            )
+            row = timed_run(b, f, v, transient, dur)[1]
+            us = cost / dur * 1e6
+            pieces = (row[K.S_EVENTS] + row[K.S_SWITCHES]) / dur
+            tag = f"{f:g} Hz/{v:g} V"
+            base_cost.setdefault(f, us)
+            ratio = us / base_cost[f]
+            is_target = label.startswith("biped (2 modes")
+            rep.add(
+                sec,
+                f"ext_{label}_{f:g}",
+                f"{label} {tag}: CPU per sim s (x table2; per piece)",
+                f"{us:.0f} us ({ratio:.2f}x; {us / max(pieces, 1):.2f} us/piece)",
+                target="<= 2x table2" if is_target else None,
+                ok=(ratio <= 2.0) if is_target else None,
+            )
+            out[label][f] = {"us_per_s": us, "ratio": ratio, "pieces_per_s": pieces}
+    results["extensions"] = out
+
+
 # ----------------------------------------------------------------------------- main
 def config(quick: bool, cold: bool) -> dict:
     if quick:
@@ -986,7 +1041,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--sections",
-        default="1,2,3,4,5,6",
+        default="1,2,3,4,5,6,7",
         help="comma-separated section numbers to run (default: all)",
     )
     args = parser.parse_args(argv)
@@ -1011,6 +1066,7 @@ def main(argv: list[str] | None = None) -> int:
         ("batched throughput", bench_batch),
         ("solve_ivp reference", bench_solve_ivp),
         ("JIT in a fresh process", bench_jit),
+        ("cost of each extension", bench_extensions),
     )
     wanted = {int(x) for x in args.sections.split(",") if x.strip()}
     others = {}

@@ -25,7 +25,8 @@ when violated. Chaotic points are averaged over ``seeds`` realisations (common r
 numbers: the same seeds for every candidate, so that comparisons are not dominated by
 noise). The optimiser is a cross-entropy method in the unit cube of the (log-)scaled
 parameters: each generation samples a population around the elite mean, evaluates all
-candidates x points x seeds as one batch of the kernel, and refits to the best quarter.
+candidates x points x seeds as one sweep of the kernel (chunks on ``--backend local`` or
+``ray``, :mod:`milligym.backends`), and refits to the best quarter.
 """
 
 from __future__ import annotations
@@ -39,16 +40,19 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from milligym import _validation as check
+from milligym.backends import add_backend_arguments, backend_from_args
 from milligym.physics import gait as gaits
 from milligym.physics import kernels as K
-from milligym.physics.batch import BatchSimulator, SimulationError
+from milligym.physics.batch import BatchSimulator
 from milligym.physics.families import Parameter
 from milligym.physics.robot import Robot
 from milligym.physics.simulator import cost_of_transport
+from milligym.physics.sweep import constant_drive_schedule, run_lanes
 
 QUANTITIES = ("speed_mps", "jump_m", "clearance_m", "hop_fraction", "eta")
 KINDS = ("target", "upper", "lower")
@@ -201,13 +205,14 @@ def evaluate_points(
     points: Sequence[tuple[float, float]],
     seeds: Sequence[int],
     window_s: float = 1.0,
-    parallel: bool = True,
+    backend: Any = None,
 ) -> dict[str, np.ndarray]:
     """Ensemble quantities for every robot x point: arrays of shape (n_robots, n_points).
 
     Each lane is a seeded realisation; a transient of max(2 periods, 0.2 s) is
     discarded, then ``window_s`` (rounded to whole periods, at least one) is measured.
     A lane whose simulation fails counts as NaN (the candidate is then penalised).
+    ``backend``: where the lanes run (:mod:`milligym.backends`; default local).
     """
     lanes: list[Robot] = []
     freq: list[float] = []
@@ -220,27 +225,9 @@ def evaluate_points(
                 freq.append(f)
                 volt.append(v)
     f_arr = np.array(freq)
-    v_arr = np.array(volt)
-    transient = np.maximum(2.0, np.ceil(0.2 * f_arr - 1e-9)) / f_arr
-    window = np.maximum(1.0, np.floor(window_s * f_arr + 1e-9)) / f_arr
-    stats = np.full((len(lanes), K.NSTAT), np.nan)
-    failed = np.zeros(len(lanes), dtype=bool)
-    chunk = 4096
-    for start in range(0, len(lanes), chunk):
-        sl = slice(start, min(start + chunk, len(lanes)))
-        try:
-            sim = BatchSimulator(lanes[sl], parallel=parallel)
-            sim.advance(f_arr[sl], v_arr[sl], transient[sl])
-            stats[sl] = sim.advance(f_arr[sl], v_arr[sl], window[sl])
-        except SimulationError:
-            # rerun lane by lane to isolate failures
-            for lane in range(sl.start, sl.stop):
-                try:
-                    sim = BatchSimulator([lanes[lane]], parallel=False)
-                    sim.advance(f_arr[lane], v_arr[lane], transient[lane])
-                    stats[lane] = sim.advance(f_arr[lane], v_arr[lane], window[lane])[0]
-                except SimulationError:
-                    failed[lane] = True
+    transient, window = constant_drive_schedule(f_arr, window_s)
+    sweep = run_lanes(lanes, f_arr, np.array(volt), transient, window, backend=backend)
+    stats, failed = sweep.stats, sweep.failed
     n_r, n_p, n_s = len(robots), len(points), len(seeds)
     s = stats.reshape(n_r, n_p, n_s, K.NSTAT)
     dur = s[..., K.S_DURATION]
@@ -353,12 +340,51 @@ def fit(
     family_name: str = "custom",
     start: dict[str, float] | None = None,
     initial_spread: float = 0.25,
+    backend: Any = None,
 ) -> FitResult:
     """Cross-entropy fit of ``family(**params)`` to ``dataset`` (see module docstring).
 
     ``start`` overrides the parameters' defaults as the initial mean (e.g. a previous
-    fit); ``initial_spread`` is the initial sampling sd in the unit cube.
+    fit); ``initial_spread`` is the initial sampling sd in the unit cube. ``backend``:
+    where each generation's lanes run (:mod:`milligym.backends`; default local); the fit
+    is the same on every backend.
     """
+    from milligym.backends import using_backend
+
+    with using_backend(backend) as runner:
+        return _fit(
+            family,
+            parameters,
+            dataset,
+            generations=generations,
+            population=population,
+            seeds=seeds,
+            window_s=window_s,
+            rng=rng,
+            progress=progress,
+            family_name=family_name,
+            start=start,
+            initial_spread=initial_spread,
+            backend=runner,
+        )
+
+
+def _fit(
+    family: Callable[..., Robot],
+    parameters: Sequence[Parameter],
+    dataset: Dataset,
+    *,
+    generations: int,
+    population: int,
+    seeds: Sequence[int],
+    window_s: float,
+    rng: int,
+    progress: bool,
+    family_name: str,
+    start: dict[str, float] | None,
+    initial_spread: float,
+    backend: Any,
+) -> FitResult:
     generations = check.integer("generations", generations, 1, 10_000)
     population = check.integer("population", population, 4, 100_000)
     gen = np.random.default_rng(rng)
@@ -389,7 +415,7 @@ def fit(
             robots.append(_build(family, values))
         valid = [r is not None for r in robots]
         table = evaluate_points(
-            [r for r in robots if r is not None], dataset.points, seeds, window_s
+            [r for r in robots if r is not None], dataset.points, seeds, window_s, backend
         )
         evaluations += sum(valid)
         j_valid, _ = objective(dataset, table)
@@ -405,7 +431,9 @@ def fit(
         history.append(best_j)
         bar(g + 1, f"best J = {best_j:.4g}")
     best_values = {p.name: p.from_unit(x) for p, x in zip(parameters, best_u)}
-    final_table = evaluate_points([family(**best_values)], dataset.points, seeds, window_s)
+    final_table = evaluate_points(
+        [family(**best_values)], dataset.points, seeds, window_s, backend
+    )
     final_j, best_breakdown = objective(dataset, final_table)
     return FitResult(
         family=family_name,
@@ -573,6 +601,7 @@ def main(argv: list[str] | None = None) -> int:
         default=0.25,
         help="initial sampling sd in the unit cube of the parameters",
     )
+    add_backend_arguments(parser)
     args = parser.parse_args(argv)
     family_fn, params, default_data = families.FAMILIES[args.family]
     data_name = args.data or default_data
@@ -587,19 +616,21 @@ def main(argv: list[str] | None = None) -> int:
             start = json.loads(args.start.read_text())["parameters"]
         except (OSError, KeyError, json.JSONDecodeError) as error:
             parser.error(f"--start {args.start}: not a readable fit file ({error})")
-    result = fit(
-        family_fn,
-        params,
-        dataset,
-        generations=args.generations,
-        population=args.population,
-        seeds=range(args.seeds),
-        window_s=args.window_s,
-        rng=args.rng,
-        family_name=args.family,
-        start=start,
-        initial_spread=args.initial_spread,
-    )
+    with backend_from_args(args, parser) as backend:
+        result = fit(
+            family_fn,
+            params,
+            dataset,
+            generations=args.generations,
+            population=args.population,
+            seeds=range(args.seeds),
+            window_s=args.window_s,
+            rng=args.rng,
+            family_name=args.family,
+            start=start,
+            initial_spread=args.initial_spread,
+            backend=backend,
+        )
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / f"fit_{args.family}.json").write_text(result.to_json())
     report = write_report(result, family_fn, dataset, args.out)

@@ -79,6 +79,103 @@ def _wilson(successes: np.ndarray) -> dict[str, float]:
     return {"mean": p, "ci_low": centre - half, "ci_high": centre + half, "n": n}
 
 
+@dataclass(frozen=True)
+class EpisodeChunk:
+    """Episodes ``seed_base + start`` .. ``seed_base + start + n - 1`` of one policy.
+
+    ``policy`` is a Policy object, or a name / model path that :func:`agents.make_policy`
+    builds where the chunk runs (so a Ray worker loads a saved model itself instead of
+    receiving a pickled network). ``trajectory_lane`` is the lane (0..n-1) whose
+    trajectory is recorded, or -1.
+    """
+
+    policy: Any
+    env_kwargs: dict
+    seed_base: int
+    start: int
+    n: int
+    max_episode_steps: int
+    trajectory_lane: int = -1
+
+
+def play_chunk(chunk: EpisodeChunk) -> tuple[dict[str, list], dict[str, list]]:
+    """Play one chunk on a native vector env: (per-episode metrics, trajectory or {})."""
+    from milligym.envs.vector import MilliGaitVectorEnv
+
+    n = chunk.n
+    venv = MilliGaitVectorEnv(
+        num_envs=n,
+        max_episode_steps=chunk.max_episode_steps,
+        **{"on_simulation_error": "truncate", **chunk.env_kwargs},
+    )
+    policy = chunk.policy
+    if isinstance(policy, str | Path):
+        from agents.registry import make_policy
+        from milligym.envs.milli_gait import MilliGaitEnv
+
+        policy = make_policy(str(policy), MilliGaitEnv(**chunk.env_kwargs))
+    task = venv.task
+    seeds = [chunk.seed_base + chunk.start + k for k in range(n)]
+    obs, info = venv.reset(seed=seeds)
+    policy.reset(seed=chunk.seed_base + chunk.start, n_envs=n)
+    done = np.zeros(n, dtype=bool)
+    ret = np.zeros(n)
+    length = np.zeros(n, dtype=np.int64)
+    result = {k: np.full(n, np.nan) for k in METRICS}
+    failed = np.zeros(n, dtype=bool)
+    lane_t = chunk.trajectory_lane
+    record = 0 <= lane_t < n
+    trajectory: dict[str, list] = {}
+    if record:
+        trajectory = {
+            "t_s": [0.0],
+            "distance_mm": [0.0],
+            "gait": [],
+            "frequency_hz": [],
+            "voltage_v": [],
+            "obstacles_mm": [
+                [
+                    o.position_m * 1e3,
+                    o.height_m * 1e3,
+                    None if o.width_m is None else o.width_m * 1e3,
+                ]
+                for o in task.courses[lane_t].obstacles
+            ],
+            "goal_mm": task.courses[lane_t].goal_m * 1e3,
+        }
+    period = task.config.control_period_s
+    while not done.all():
+        actions = policy.act(obs, info)
+        obs, rewards, term, trunc, info = venv.step(actions)
+        live = ~done
+        ret[live] += rewards[live]
+        length[live] += 1
+        ended = live & (term | trunc)
+        if record and live[lane_t]:
+            trajectory["t_s"].append(float(length[lane_t] * period))
+            trajectory["distance_mm"].append(float(info["distance_m"][lane_t] * 1e3))
+            trajectory["gait"].append(str(info["gait"][lane_t]))
+            trajectory["frequency_hz"].append(float(info["frequency_hz"][lane_t]))
+            trajectory["voltage_v"].append(float(info["voltage_v"][lane_t]))
+        for lane in np.flatnonzero(ended):
+            dist = float(info["distance_m"][lane])
+            energy = float(info["episode_energy_j"][lane])
+            mass = task.lane_robots[lane].mass_kg
+            result["success"][lane] = float(term[lane])
+            result["time_to_goal_s"][lane] = length[lane] * period if term[lane] else np.nan
+            result["distance_mm"][lane] = dist * 1e3
+            result["energy_mj"][lane] = energy * 1e3
+            result["energy_per_m_j"][lane] = energy / dist if dist > 1e-4 else np.nan
+            result["eta"][lane] = mass * 9.81 * dist / (2 * energy) if energy > 0 else np.nan
+            result["return"][lane] = ret[lane]
+            failed[lane] = bool(info["simulation_failed"][lane])
+        done |= ended
+    venv.close()
+    episodes = {metric: result[metric].tolist() for metric in METRICS}
+    episodes["simulation_failed"] = failed.tolist()
+    return episodes, trajectory
+
+
 def run_policy(
     policy: Any,
     env_kwargs: dict,
@@ -88,82 +185,39 @@ def run_policy(
     chunk: int = 64,
     progress=None,
     trajectory_seed_index: int = 0,
+    backend: Any = None,
+    name: str | None = None,
 ) -> PolicyResult:
-    """Play ``episodes`` episodes (seeds ``seed_base + k``) with ``policy``."""
-    from milligym.envs.vector import MilliGaitVectorEnv
+    """Play ``episodes`` episodes (seeds ``seed_base + k``) with ``policy``.
 
-    out = {m: [] for m in METRICS}
-    out["simulation_failed"] = []
-    trajectory: dict[str, list] = {}
-    for start in range(0, episodes, chunk):
-        n = min(chunk, episodes - start)
-        venv = MilliGaitVectorEnv(
-            num_envs=n,
+    Episodes run in chunks of ``chunk`` lanes of the native vector env on ``backend``
+    (:mod:`milligym.backends`; default local); the result does not depend on the backend.
+    """
+    from milligym.backends import using_backend
+
+    payloads = [
+        EpisodeChunk(
+            policy=policy,
+            env_kwargs=env_kwargs,
+            seed_base=seed_base,
+            start=start,
+            n=min(chunk, episodes - start),
             max_episode_steps=max_episode_steps,
-            **{"on_simulation_error": "truncate", **env_kwargs},
+            trajectory_lane=trajectory_seed_index - start,
         )
-        task = venv.task
-        seeds = [seed_base + start + k for k in range(n)]
-        obs, info = venv.reset(seed=seeds)
-        policy.reset(seed=seed_base + start, n_envs=n)
-        done = np.zeros(n, dtype=bool)
-        ret = np.zeros(n)
-        length = np.zeros(n, dtype=np.int64)
-        result = {k: np.full(n, np.nan) for k in METRICS}
-        failed = np.zeros(n, dtype=bool)
-        record = start <= trajectory_seed_index < start + n
-        lane_t = trajectory_seed_index - start
-        if record:
-            trajectory = {
-                "t_s": [0.0],
-                "distance_mm": [0.0],
-                "gait": [],
-                "frequency_hz": [],
-                "voltage_v": [],
-                "obstacles_mm": [
-                    [
-                        o.position_m * 1e3,
-                        o.height_m * 1e3,
-                        None if o.width_m is None else o.width_m * 1e3,
-                    ]
-                    for o in task.courses[lane_t].obstacles
-                ],
-                "goal_mm": task.courses[lane_t].goal_m * 1e3,
-            }
-        period = task.config.control_period_s
-        while not done.all():
-            actions = policy.act(obs, info)
-            obs, rewards, term, trunc, info = venv.step(actions)
-            live = ~done
-            ret[live] += rewards[live]
-            length[live] += 1
-            ended = live & (term | trunc)
-            if record and live[lane_t]:
-                trajectory["t_s"].append(float(length[lane_t] * period))
-                trajectory["distance_mm"].append(float(info["distance_m"][lane_t] * 1e3))
-                trajectory["gait"].append(str(info["gait"][lane_t]))
-                trajectory["frequency_hz"].append(float(info["frequency_hz"][lane_t]))
-                trajectory["voltage_v"].append(float(info["voltage_v"][lane_t]))
-            for lane in np.flatnonzero(ended):
-                dist = float(info["distance_m"][lane])
-                energy = float(info["episode_energy_j"][lane])
-                mass = task.lane_robots[lane].mass_kg
-                result["success"][lane] = float(term[lane])
-                result["time_to_goal_s"][lane] = length[lane] * period if term[lane] else np.nan
-                result["distance_mm"][lane] = dist * 1e3
-                result["energy_mj"][lane] = energy * 1e3
-                result["energy_per_m_j"][lane] = energy / dist if dist > 1e-4 else np.nan
-                result["eta"][lane] = mass * 9.81 * dist / (2 * energy) if energy > 0 else np.nan
-                result["return"][lane] = ret[lane]
-                failed[lane] = bool(info["simulation_failed"][lane])
-            done |= ended
-        for metric in METRICS:
-            out[metric].extend(result[metric].tolist())
-        out["simulation_failed"].extend(failed.tolist())
-        if progress is not None:
-            progress(n)
-        venv.close()
-    return PolicyResult(name=getattr(policy, "name", "policy"), episodes=out, trajectory=trajectory)
+        for start in range(0, episodes, chunk)
+    ]
+    with using_backend(backend) as runner:
+        parts = runner.map(play_chunk, payloads, [p.n for p in payloads], progress)
+    out: dict[str, list] = {m: [] for m in (*METRICS, "simulation_failed")}
+    trajectory: dict[str, list] = {}
+    for part, part_trajectory in parts:
+        for key, values in part.items():
+            out[key].extend(values)
+        trajectory = trajectory or part_trajectory
+    if name is None:
+        name = getattr(policy, "name", str(policy) if isinstance(policy, str) else "policy")
+    return PolicyResult(name=name, episodes=out, trajectory=trajectory)
 
 
 def evaluate(
@@ -176,6 +230,7 @@ def evaluate(
     out_dir: str | Path | None = None,
     overwrite: bool = False,
     progress: bool = True,
+    backend: Any = None,
 ) -> dict[str, PolicyResult]:
     """Evaluate policies (names, model paths or Policy objects) on the same seeds.
 
@@ -183,12 +238,14 @@ def evaluate(
     privileged observation). Returns the per-policy results; with ``out_dir`` also writes
     ``results.csv``, ``results.json`` and the figures (refusing to overwrite earlier
     results unless ``overwrite``). Bad names, unreadable models or invalid kwargs raise
-    ``ValueError`` before any episode runs.
+    ``ValueError`` before any episode runs. ``backend``: where the chunks of episodes run
+    (:mod:`milligym.backends`; default local; identical results on every backend).
     """
     import gymnasium as gym
 
     import milligym  # noqa: F401
     from agents.registry import make_policy, needs_privileged
+    from milligym.backends import using_backend
     from milligym.envs.milli_gait import MilliGaitEnv
 
     env_kwargs = dict(env_kwargs or {})
@@ -210,17 +267,29 @@ def evaluate(
             kwargs["obs_mode"] = "privileged"
         probe = MilliGaitEnv(**kwargs)
         policy = make_policy(item, probe) if isinstance(item, str) else item
-        prepared.append((policy, kwargs))
-    bar = _progress(len(prepared) * episodes, progress)
-    results: dict[str, PolicyResult] = {}
-    t0 = time.perf_counter()
-    for policy, kwargs in prepared:
-        res = run_policy(policy, kwargs, episodes, seed_base, max_episode_steps, progress=bar)
-        name = res.name
-        while name in results:
-            name += "'"
-        res.name = name
-        results[name] = res
+        prepared.append((item, policy, kwargs))
+    with using_backend(backend) as runner:
+        bar = _progress(len(prepared) * episodes, progress)
+        results: dict[str, PolicyResult] = {}
+        t0 = time.perf_counter()
+        for item, policy, kwargs in prepared:
+            # a named or saved policy travels to a Ray worker as its name / path
+            shipped = item if runner.name != "local" and isinstance(item, str) else policy
+            res = run_policy(
+                shipped,
+                kwargs,
+                episodes,
+                seed_base,
+                max_episode_steps,
+                progress=bar,
+                backend=runner,
+                name=getattr(policy, "name", "policy"),
+            )
+            name = res.name
+            while name in results:
+                name += "'"
+            res.name = name
+            results[name] = res
     bar(0, close=True)
     seconds = time.perf_counter() - t0
     if out_path is not None:

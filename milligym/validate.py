@@ -44,9 +44,14 @@ from pathlib import Path
 import numpy as np
 
 from milligym._version import __version__
+from milligym.backends import (
+    Backend,
+    LocalBackend,
+    add_backend_arguments,
+    backend_from_args,
+)
 from milligym.physics import (
     GAITS,
-    BatchSimulator,
     Robot,
     SimulationError,
     Surface,
@@ -57,6 +62,8 @@ from milligym.physics import (
 from milligym.physics import kernels as K
 from milligym.physics.gait import HOP, IRREGULAR, RUN, STAND, classify
 from milligym.physics.simulator import averaging_window, cost_of_transport
+from milligym.physics.sweep import run_lanes as sweep_lanes
+from milligym.physics.tables import stance_frequencies_hz
 
 __all__ = [
     "REASONS",
@@ -421,7 +428,7 @@ class Integrity:
             self.impacts_by[key] = self.impacts_by.get(key, 0) + int(row[K.S_IMPACTS])
             self.cone_by[key] = self.cone_by.get(key, 0) + int(row[K.S_CONE_FAIL])
 
-    def fail(self, robot: str, where: str, error: Exception) -> None:
+    def fail(self, robot: str, where: str, error: Exception | str) -> None:
         """Count one failed lane of ``robot`` (``where``: the drive, for the example)."""
         self.failed += 1
         text = str(error)
@@ -454,14 +461,14 @@ def run_lanes(
     desc: str,
     progress: bool = True,
     integrity: Integrity | None = None,
+    backend: Backend | None = None,
     chunk: int = 768,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Advance every lane through transient then window; returns (window stats, window_s).
 
-    Lanes are shuffled (fixed permutation) so that every chunk mixes cheap and expensive
-    frequencies and numba's threads stay busy. A chunk raising :class:`SimulationError`
-    is re-run lane by lane; lanes that still fail get NaN statistics and are counted in
-    ``integrity``.
+    The lanes run through :func:`milligym.physics.sweep.run_lanes` on ``backend`` (default:
+    this process, threaded unless ``settings.parallel`` is off). Lanes that fail get NaN
+    statistics and are counted in ``integrity``.
     """
     health = Integrity() if integrity is None else integrity
     n = len(robots)
@@ -473,42 +480,43 @@ def run_lanes(
         transient[lane], window[lane] = averaging_window(
             float(f[lane]), point_duration(float(f[lane]), settings)
         )
-    out = np.full((n, K.NSTAT), np.nan)
-    order = np.random.default_rng(12345).permutation(n)
     bar = Progress(n, desc, progress)
-    for start in range(0, n, chunk):
-        idx = order[start : start + chunk]
-        try:
-            out[idx] = _advance(robots, idx, f, v, transient, window, settings.parallel, health)
-        except SimulationError:
-            for lane in idx:
-                one = np.array([lane])
-                try:
-                    out[lane] = _advance(robots, one, f, v, transient, window, False, health)[0]
-                except SimulationError as error:
-                    where = f"{f[lane]:g} Hz, {v[lane]:g} V"
-                    health.fail(robots[lane].name, where, error)
-                    print(f"    lane failed ({robots[lane].name}, {where}): {error}", flush=True)
-        bar.update(len(idx))
+    sweep = sweep_lanes(
+        robots,
+        f,
+        v,
+        transient,
+        window,
+        backend=backend if backend is not None else LocalBackend(parallel=settings.parallel),
+        chunk=chunk,
+        progress=bar.update,
+    )
     bar.close()
+    ok = ~sweep.failed
+    names = [robot.name for robot, good in zip(robots, ok) if good]
+    if names:
+        health.add(sweep.transient_stats[ok], names)
+        health.add(sweep.stats[ok], names)
+    for lane, message in sweep.errors.items():
+        where = f"{f[lane]:g} Hz, {v[lane]:g} V"
+        health.fail(robots[lane].name, where, message)
+        print(f"    lane failed ({robots[lane].name}, {where}): {message}", flush=True)
     health.lanes += n
-    return out, window
-
-
-def _advance(robots, idx, f, v, transient, window, parallel, health: Integrity) -> np.ndarray:
-    sim = BatchSimulator([robots[i] for i in idx], parallel=parallel)
-    names = [robots[i].name for i in idx]
-    health.add(sim.advance(f[idx], v[idx], transient[idx]), names)
-    stats = sim.advance(f[idx], v[idx], window[idx]).copy()
-    health.add(stats, names)
-    return stats
+    return sweep.stats, window
 
 
 class Context:
     """Shared state of one validation run: settings, caches, output paths, kernel health."""
 
-    def __init__(self, settings: Settings, out_dir: Path, progress: bool = True) -> None:
+    def __init__(
+        self,
+        settings: Settings,
+        out_dir: Path,
+        progress: bool = True,
+        backend: Backend | None = None,
+    ) -> None:
         self.settings = settings
+        self.backend = backend
         self.out_dir = out_dir
         self.figure_dir = out_dir / "figures"
         self.progress = progress
@@ -541,6 +549,7 @@ class Context:
             desc,
             self.progress,
             self.integrity,
+            self.backend,
         )
         result = Ensemble(
             frequency_hz=f,
@@ -1174,6 +1183,7 @@ def parametric_study(ctx: Context, name: str) -> Section:
         "Fig. 6 jumps",
         ctx.progress,
         ctx.integrity,
+        ctx.backend,
     )
     for (i, j), row in zip(keys, stats):
         psi_z[i, j] = row[K.S_COM_MAX] / robots[i, j].groups(volts).z_eq_m
@@ -1192,6 +1202,7 @@ def parametric_study(ctx: Context, name: str) -> Section:
         "Fig. 7 speeds",
         ctx.progress,
         ctx.integrity,
+        ctx.backend,
     )
     speed = (stats[:, K.S_PROGRESS] / stats[:, K.S_DURATION]).reshape(
         len(keys), band.size, s.band_seeds
@@ -1411,7 +1422,7 @@ def mems_checks(ctx: Context, name: str) -> Section:
 
 # ------------------------------------------------------------------------ future presets
 def multi_leg_checks(ctx: Context, name: str) -> Section:
-    """Table 1 / Sec. 5.2 / 6.2 numbers of the 4- and 6-leg robots (presets to come).
+    """Table 1 / Sec. 5.2 / 6.2 numbers of the 4- and 6-leg robots.
 
     Uses the same sweeps as the 2-leg robot: jumps below 10 Hz, and the best speed and
     cost of transport over a (frequency, voltage) grid.
@@ -1444,7 +1455,9 @@ def multi_leg_checks(ctx: Context, name: str) -> Section:
     )
     freqs = np.geomspace(1.0, 1000.0, 3 * s.sweep_points_per_decade + 1)
     best_speed, best_eta, where_speed, where_eta = -math.inf, -math.inf, "", ""
-    for v in volts:
+    best_eta_drive = (freqs[0], volts[0])
+    # low voltages too: the paper's most efficient 6-leg gait is a slow run (17 mm/s)
+    for v in sorted({*paper_voltages(robot, (20.0, 50.0)), *volts}):
         ens = ctx.ensemble(robot, freqs, v, s.n_seeds, f"{name} sweep {v:g} V")
         speed = np.nanmean(ens.seeds(ens.speed_mps), axis=1)
         power = np.nanmean(ens.seeds(ens.power_w), axis=1)
@@ -1459,7 +1472,7 @@ def multi_leg_checks(ctx: Context, name: str) -> Section:
             best_speed, where_speed = float(speed[k]), f"{freqs[k]:.3g} Hz, {v:g} V"
         k = int(np.nanargmax(eta))
         if eta[k] > best_eta:
-            best_eta = float(eta[k])
+            best_eta, best_eta_drive = float(eta[k]), (float(freqs[k]), float(v))
             where_eta = f"{freqs[k]:.3g} Hz, {v:g} V, {speed[k] * MM:.3g} mm/s"
     sec.checks.append(
         number_check(
@@ -1474,36 +1487,50 @@ def multi_leg_checks(ctx: Context, name: str) -> Section:
             note=f"Best ensemble-mean ({s.n_seeds} seeds) speed over the Fig. 4 grid.",
         )
     )
-    if name == "hexapod":
+    # eta under both energy readings at the best-eta drive (the paper's 0.117 fits the
+    # literal one; model.md 11.3); the quadruped is assumed to match the hexapod
+    f_eta, v_eta = best_eta_drive
+    for convention in ("bipolar", "literal"):
+        variant = robot.replace(energy_convention=convention, name=f"{name}[{convention}]")
+        p = ctx.point(variant, f_eta, v_eta, f"{name} {f_eta:.3g} Hz/{v_eta:g} V {convention}")
+        speed = float(np.nanmean(p.seeds(p.speed_mps)))
+        power = float(np.nanmean(p.seeds(p.power_w)))
+        eta = cost_of_transport(robot.mass_kg, robot.gravity_mps2, speed, power)
         sec.checks.append(
             number_check(
-                f"Best cost of transport [{robot.energy_convention}] [Sec. 6.2]",
+                f"Best cost of transport [{convention}] [Sec. 6.2]",
                 robot=name,
                 paper=0.117,
-                paper_label="0.117 at 17 mm/s (running)",
-                model=best_eta,
-                model_label=f"{best_eta:.3g} (at {where_eta})",
+                paper_label="0.117 at 17 mm/s (running, 6-leg)",
+                model=eta,
+                model_label=f"{eta:.3g} (at {where_eta})",
                 unit="",
                 tol_rel=TOL_ETA,
-                note="Max over the sweep of eq. 21 with ensemble-mean speed and power.",
+                note="Drive of the sweep's best ensemble-mean eta (eq. 21).",
+                why=""
+                if convention == "literal"
+                else "The bipolar power is 4x the literal one (model.md 11.3); the fit "
+                "targets 0.117 / 4 in this reading.",
+                reasons=("eta",),
             )
         )
-        if len(robot.modes) >= 2:
-            f1, f2 = sorted(m.natural_frequency_hz for m in robot.modes)[:2]
-            for k, (model, paper) in enumerate(((f1, 230.0), (f2, 350.0)), 1):
-                sec.checks.append(
-                    number_check(
-                        f"Natural frequency of leg mode {k} [Sec. 5.2]",
-                        robot=name,
-                        paper=paper,
-                        paper_label=f"~{paper:g} Hz",
-                        model=model,
-                        model_label=f"{model:.4g} Hz",
-                        unit="Hz",
-                        tol_rel=TOL_EXP,
-                        note="Free-leg (flight) natural frequency of the preset.",
-                    )
+    if len(robot.modes) >= 2:
+        f1, f2 = sorted(stance_frequencies_hz(robot))[:2]
+        for k, (model, paper) in enumerate(((f1, 230.0), (f2, 350.0)), 1):
+            sec.checks.append(
+                number_check(
+                    f"Natural frequency {k} of the standing robot [Sec. 5.2]",
+                    robot=name,
+                    paper=paper,
+                    paper_label=f"~{paper:g} Hz (6-leg)",
+                    model=model,
+                    model_label=f"{model:.4g} Hz",
+                    unit="Hz",
+                    tol_rel=TOL_EXP,
+                    note="Damped frequencies of the pinned-foot (stick) dynamics, modes "
+                    "coupled through the stance constraint.",
                 )
+            )
     return sec
 
 
@@ -2009,10 +2036,17 @@ def render_markdown(
 
 
 def run_validation(
-    robots: Sequence[str], out_dir: Path, settings: Settings, progress: bool = True
+    robots: Sequence[str],
+    out_dir: Path,
+    settings: Settings,
+    progress: bool = True,
+    backend: Backend | None = None,
 ) -> tuple[list[Section], Context]:
-    """Run every registered section of every robot; returns the sections and the context."""
-    ctx = Context(settings, out_dir, progress)
+    """Run every registered section of every robot; returns the sections and the context.
+
+    ``backend``: where the sweeps' lanes run (:mod:`milligym.backends`; default local).
+    """
+    ctx = Context(settings, out_dir, progress, backend)
     sections: list[Section] = []
     for name in robots:
         for fn in VALIDATORS.get(name, ()):
@@ -2061,12 +2095,14 @@ def build_parser() -> argparse.ArgumentParser:
         f"{', '.join(default_robots())})",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress output")
+    add_backend_arguments(parser)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args_list = list(sys.argv[1:] if argv is None else argv)
-    args = build_parser().parse_args(args_list)
+    parser = build_parser()
+    args = parser.parse_args(args_list)
     available = default_robots()
     robots = args.robots or available
     unknown = [r for r in robots if r not in available]
@@ -2081,7 +2117,10 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     out_dir: Path = args.out
     out_dir.mkdir(parents=True, exist_ok=True)
-    sections, ctx = run_validation(robots, out_dir, settings, progress=not args.no_progress)
+    with backend_from_args(args, parser) as backend:
+        sections, ctx = run_validation(
+            robots, out_dir, settings, progress=not args.no_progress, backend=backend
+        )
     wall = time.perf_counter() - t0
     command = " ".join([PROG, *args_list])
     text = render_markdown(sections, command, settings, wall, ctx.integrity, started)

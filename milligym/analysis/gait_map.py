@@ -25,15 +25,17 @@ import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from milligym.backends import add_backend_arguments, backend_from_args
 from milligym.physics import gait as gaits
 from milligym.physics import kernels as K
-from milligym.physics.batch import BatchSimulator
 from milligym.physics.presets import get_robot, robot_names
 from milligym.physics.robot import Robot
 from milligym.physics.simulator import cost_of_transport
+from milligym.physics.sweep import DEFAULT_CHUNK, constant_drive_schedule, run_lanes
 
 DATA_DIR = Path(__file__).resolve().parents[1] / "data"
 
@@ -71,6 +73,9 @@ class GaitMap:
     gait: np.ndarray  # dominant gait code (index into GAITS)
     hop_fraction: np.ndarray
     seconds: float = 0.0
+    failed_lanes: int = 0
+    #: compute time of each chunk of lanes where it ran (s; the backend's per-chunk cost)
+    chunk_seconds: list[float] = field(default_factory=list)
     local_maxima: dict[str, list[Excitation]] = field(default_factory=dict)
 
     def cell(self, iv: int, jf: int) -> Excitation:
@@ -164,6 +169,7 @@ class GaitMap:
                 "seeds": self.seeds,
             },
             "seconds": self.seconds,
+            "failed_lanes": self.failed_lanes,
             "optimal_running": asdict(self.optimal_running) if self.optimal_running else None,
             "optimal_hopping": asdict(self.optimal_hopping) if self.optimal_hopping else None,
             "local_maxima": {k: [asdict(e) for e in v] for k, v in self.local_maxima.items()},
@@ -178,9 +184,15 @@ def gait_map(
     seeds: int = 4,
     window_s: float = 1.0,
     progress: bool = True,
-    chunk: int = 512,
+    chunk: int = DEFAULT_CHUNK,
+    backend: Any = None,
 ) -> GaitMap:
-    """Sweep constant excitations and classify them (see module docstring)."""
+    """Sweep constant excitations and classify them (see module docstring).
+
+    ``backend``: where the chunks of lanes run (:mod:`milligym.backends`; default local).
+    Lanes whose simulation fails (:class:`SimulationError`) are NaN; their count is
+    :attr:`GaitMap.failed_lanes`.
+    """
     base = get_robot(robot)
     freqs = np.asarray(
         frequencies_hz if frequencies_hz is not None else np.geomspace(1.0, 400.0, 40), dtype=float
@@ -209,20 +221,22 @@ def gait_map(
     cells = [
         (iv, jf, s) for iv in range(volts.size) for jf in range(freqs.size) for s in range(seeds)
     ]
-    stats = np.zeros((len(cells), K.NSTAT))
-    clear_p95 = np.zeros(len(cells))
+    f = np.array([freqs[jf] for _, jf, _ in cells])
+    v = np.array([volts[iv] for iv, _, _ in cells])
+    transient, window = constant_drive_schedule(f, window_s)
     bar = _bar(len(cells), progress)
-    for lo in range(0, len(cells), chunk):
-        part = cells[lo : lo + chunk]
-        f = np.array([freqs[jf] for _, jf, _ in part])
-        v = np.array([volts[iv] for iv, _, _ in part])
-        sim = BatchSimulator([realisations[s] for _, _, s in part])
-        transient = np.maximum(2.0, np.ceil(0.2 * f - 1e-9)) / f
-        window = np.maximum(1.0, np.floor(window_s * f + 1e-9)) / f
-        sim.advance(f, v, transient)
-        stats[lo : lo + len(part)] = sim.advance(f, v, window)
-        bar(len(part))
+    sweep = run_lanes(
+        [realisations[s] for _, _, s in cells],
+        f,
+        v,
+        transient,
+        window,
+        backend=backend,
+        chunk=chunk,
+        progress=bar,
+    )
     bar(0, close=True)
+    stats = sweep.stats
     n_v, n_f = volts.size, freqs.size
     s = stats.reshape(n_v, n_f, seeds, K.NSTAT)
     dur = s[..., K.S_DURATION]
@@ -230,7 +244,7 @@ def gait_map(
     power = s[..., K.S_ENERGY] / dur
     jump = s[..., K.S_COM_MAX] - s[..., K.S_COM_MIN]
     clearance = s[..., K.S_CLEAR_SUM] / np.maximum(s[..., K.S_CYCLES], 1.0)
-    codes = gaits.classify(stats).reshape(n_v, n_f, seeds)
+    codes = gaits.classify(np.nan_to_num(stats)).reshape(n_v, n_f, seeds)
     dominant = np.zeros((n_v, n_f), dtype=np.int64)
     for code in range(len(gaits.GAITS)):
         count = np.sum(codes == code, axis=2)
@@ -253,8 +267,9 @@ def gait_map(
         gait=dominant,
         hop_fraction=np.mean(codes == gaits.HOP, axis=2),
         seconds=time.perf_counter() - start,
+        failed_lanes=len(sweep.errors),
+        chunk_seconds=sweep.chunk_seconds,
     )
-    del clear_p95
     result.find_local_maxima()
     return result
 
@@ -365,15 +380,18 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="also write the summary into milligym/data (for the baselines)",
     )
+    add_backend_arguments(parser)
     args = parser.parse_args(argv)
     robot = get_robot(args.robot)
-    result = gait_map(
-        robot,
-        np.geomspace(args.f_min, args.f_max, args.frequencies),
-        np.linspace(10.0, robot.max_voltage_v, args.voltages),
-        seeds=args.seeds,
-        window_s=args.window_s,
-    )
+    with backend_from_args(args, parser) as backend:
+        result = gait_map(
+            robot,
+            np.geomspace(args.f_min, args.f_max, args.frequencies),
+            np.linspace(10.0, robot.max_voltage_v, args.voltages),
+            seeds=args.seeds,
+            window_s=args.window_s,
+            backend=backend,
+        )
     args.out.mkdir(parents=True, exist_ok=True)
     result.to_csv(args.out / f"gait_map_{robot.name}.csv")
     summary = result.summary()
@@ -383,7 +401,8 @@ def main(argv: list[str] | None = None) -> int:
     fig_a, fig_b = plot(result, args.out)
     print(
         f"{robot.name}: {args.voltages} x {args.frequencies} grid x {args.seeds} seeds in "
-        f"{result.seconds:.1f} s"
+        f"{result.seconds:.1f} s on the {backend.name} backend"
+        + (f"; {result.failed_lanes} lanes failed (NaN)" if result.failed_lanes else "")
     )
     for name in ("running", "hopping"):
         best = result.local_maxima.get(name)

@@ -200,10 +200,23 @@ HEXAPOD_PARAMETERS = (
 
 
 def multi_leg_hexapod(**params: float) -> Robot:
+    """The six-leg robot: 1.2 g, 3 PZTs, 21 mm long (170 mm/s = 8.1 body lengths/s)."""
     return multi_leg(**params)
+
+
+def multi_leg_quadruped(**params: float) -> Robot:
+    """The four-leg robot: two of the hexapod's three leg modules (Sec. 2, Fig. 2b).
+
+    The paper gives no numbers of its own for it beyond "very similar behavior" to the
+    hexapod (Sec. 6.2) and the shared 170 mm/s top speed (Conclusion). Assumed here: mass
+    2/3 of the hexapod's (0.8 g), 2 PZTs, length 2/3 (14 mm); the modal parameters are
+    fitted separately to the hexapod's numbers (``data/paper_quadruped.json``).
+    """
+    return multi_leg(mass_kg=0.8e-3, n_pzt=2, body_length_m=14e-3, name="quadruped", **params)
 
 
 FAMILIES = {
     "biped": (two_mode_biped, BIPED_PARAMETERS, "paper_biped"),
     "hexapod": (multi_leg_hexapod, HEXAPOD_PARAMETERS, "paper_hexapod"),
+    "quadruped": (multi_leg_quadruped, HEXAPOD_PARAMETERS, "paper_quadruped"),
 }

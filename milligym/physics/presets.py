@@ -91,10 +91,68 @@ def biped() -> Robot:
     )
 
 
+def hexapod() -> Robot:
+    """The calibrated six-leg robot (three cascaded leg modules, Sec. 2 and 6.2).
+
+    ``families.multi_leg``: 1.2 g, 3 PZTs of Table 2's 4 nF, two collective leg modes,
+    Coulomb friction. Fitted by ``python -m milligym.calibrate --family hexapod
+    --generations 24 --population 40 --seeds 12 --window-s 2.0 --start <first fit>
+    --initial-spread 0.08 --rng 1`` (first fit: ``--generations 14 --population 32
+    --seeds 4``) to ``data/paper_hexapod.json``: 170 mm/s at the second resonance
+    (350 Hz, 100 V), eta = 0.117 running at 17 mm/s (0.029 in the bipolar convention; the
+    drive, 230 Hz/18 V, is inferred), hops ~1 mm. Stance resonances 222 and 352 Hz (paper
+    ~230 / 350 Hz). Fit report: ``docs/calibration/fit_hexapod.md`` (J = 0.047).
+    """
+    from milligym.physics.families import multi_leg_hexapod
+
+    return multi_leg_hexapod(
+        mode1_mass_ratio=0.348412,
+        mode1_pinned_hz=225.353,
+        mode1_zeta=0.0323783,
+        mode1_gain_mnpv=1.06621,
+        mode1_angle_deg=61.6591,
+        mode2_mass_ratio=0.0676518,
+        mode2_pinned_hz=339.602,
+        mode2_zeta=0.0285726,
+        mode2_gain_ratio=0.536038,
+        mode2_angle_deg=-14.304,
+        friction=0.526545,
+    )
+
+
+def quadruped() -> Robot:
+    """The calibrated four-leg robot (two leg modules; the robot of the paper's Fig. 14).
+
+    Assumed (the paper gives only "very similar behavior" to the hexapod, Sec. 6.2, and the
+    shared 170 mm/s, Conclusion): 0.8 g, 2 PZTs, 14 mm long, and the hexapod's targets
+    (``data/paper_quadruped.json``). ``families.multi_leg_quadruped`` fitted by ``python -m
+    milligym.calibrate --family quadruped --generations 16 --population 32 --seeds 4
+    --start docs/calibration/fit_hexapod.json --initial-spread 0.15``. Fit report:
+    ``docs/calibration/fit_quadruped.md``.
+    """
+    from milligym.physics.families import multi_leg_quadruped
+
+    return multi_leg_quadruped(
+        mode1_mass_ratio=0.377275,
+        mode1_pinned_hz=231.222,
+        mode1_zeta=0.0297314,
+        mode1_gain_mnpv=0.752354,
+        mode1_angle_deg=62.4438,
+        mode2_mass_ratio=0.0629123,
+        mode2_pinned_hz=341.17,
+        mode2_zeta=0.0450624,
+        mode2_gain_ratio=0.480029,
+        mode2_angle_deg=-13.1471,
+        friction=0.413286,
+    )
+
+
 PRESETS: dict[str, Callable[[], Robot]] = {
     "table2": table2,
     "mems": mems,
     "biped": biped,
+    "hexapod": hexapod,
+    "quadruped": quadruped,
 }
 
 
