@@ -1421,6 +1421,10 @@ def mems_checks(ctx: Context, name: str) -> Section:
 
 
 # ------------------------------------------------------------------------ future presets
+#: the voltage of the paper's multi-leg speed curve (Fig. 12)
+FIG12_VOLTAGE_V = 100.0
+
+
 def multi_leg_checks(ctx: Context, name: str) -> Section:
     """Table 1 / Sec. 5.2 / 6.2 numbers of the 4- and 6-leg robots.
 
@@ -1456,6 +1460,7 @@ def multi_leg_checks(ctx: Context, name: str) -> Section:
     freqs = np.geomspace(1.0, 1000.0, 3 * s.sweep_points_per_decade + 1)
     best_speed, best_eta, where_speed, where_eta = -math.inf, -math.inf, "", ""
     best_eta_drive = (freqs[0], volts[0])
+    best_any = (-math.inf, "")
     # low voltages too: the paper's most efficient 6-leg gait is a slow run (17 mm/s)
     for v in sorted({*paper_voltages(robot, (20.0, 50.0)), *volts}):
         ens = ctx.ensemble(robot, freqs, v, s.n_seeds, f"{name} sweep {v:g} V")
@@ -1468,7 +1473,9 @@ def multi_leg_checks(ctx: Context, name: str) -> Section:
             ]
         )
         k = int(np.nanargmax(speed))
-        if speed[k] > best_speed:
+        if speed[k] > best_any[0]:
+            best_any = (float(speed[k]), f"{freqs[k]:.3g} Hz, {v:g} V")
+        if v <= FIG12_VOLTAGE_V and speed[k] > best_speed:
             best_speed, where_speed = float(speed[k]), f"{freqs[k]:.3g} Hz, {v:g} V"
         k = int(np.nanargmax(eta))
         if eta[k] > best_eta:
@@ -1484,7 +1491,11 @@ def multi_leg_checks(ctx: Context, name: str) -> Section:
             model_label=f"{best_speed * MM:.3g} mm/s (at {where_speed})",
             unit="mm/s",
             tol_rel=TOL_EXP,
-            note=f"Best ensemble-mean ({s.n_seeds} seeds) speed over the Fig. 4 grid.",
+            note=f"Best ensemble-mean ({s.n_seeds} seeds) speed over the Fig. 4 grid at "
+            f"up to {FIG12_VOLTAGE_V:g} V, the voltage of the paper's speed curve (Fig. 12). "
+            f"Over all voltages the model's best is {best_any[0] * MM:.3g} mm/s (at "
+            f"{best_any[1]}); there the real robots tumble (Sec. 6.2), which this planar "
+            "model cannot show.",
         )
     )
     # eta under both energy readings at the best-eta drive (the paper's 0.117 fits the

@@ -95,28 +95,32 @@ def hexapod() -> Robot:
     """The calibrated six-leg robot (three cascaded leg modules, Sec. 2 and 6.2).
 
     ``families.multi_leg``: 1.2 g, 3 PZTs of Table 2's 4 nF, two collective leg modes,
-    Coulomb friction. Fitted by ``python -m milligym.calibrate --family hexapod
-    --generations 24 --population 40 --seeds 12 --window-s 2.0 --start <first fit>
-    --initial-spread 0.08 --rng 1`` (first fit: ``--generations 14 --population 32
-    --seeds 4``) to ``data/paper_hexapod.json``: 170 mm/s at the second resonance
-    (350 Hz, 100 V), eta = 0.117 running at 17 mm/s (0.029 in the bipolar convention; the
-    drive, 230 Hz/18 V, is inferred), hops ~1 mm. Stance resonances 222 and 352 Hz (paper
-    ~230 / 350 Hz). Fit report: ``docs/calibration/fit_hexapod.md`` (J = 0.047).
+    Coulomb friction. Fitted to ``data/paper_hexapod.json`` (170 mm/s at the second
+    resonance, 350 Hz/100 V, and no faster elsewhere at 100 V; eta = 0.117 running at
+    17 mm/s, 0.029 in the bipolar convention, at an inferred 230 Hz/18 V; hops of at most
+    ~1 mm) in four stages, each starting from the last: ``python -m milligym.calibrate
+    --family hexapod`` with ``--generations 14 --population 32 --seeds 4``; ``24 40 12
+    --window-s 2.0 --initial-spread 0.08 --rng 1`` (these two on the dataset of commit
+    1f564c3, before the upper bounds and the 200 V jump target);
+    ``30 48 4 --initial-spread 0.25 --rng 3`` and ``16 40 8 --window-s 2.0
+    --initial-spread 0.08 --rng 4`` (on the dataset without the 380/400 Hz bounds);
+    ``20 40 8 --window-s 2.0 --initial-spread 0.1 --rng 7``. Fit report:
+    ``docs/calibration/fit_hexapod.md`` (J = 0.010).
     """
     from milligym.physics.families import multi_leg_hexapod
 
     return multi_leg_hexapod(
-        mode1_mass_ratio=0.348412,
-        mode1_pinned_hz=225.353,
-        mode1_zeta=0.0323783,
-        mode1_gain_mnpv=1.06621,
-        mode1_angle_deg=61.6591,
-        mode2_mass_ratio=0.0676518,
-        mode2_pinned_hz=339.602,
-        mode2_zeta=0.0285726,
-        mode2_gain_ratio=0.536038,
-        mode2_angle_deg=-14.304,
-        friction=0.526545,
+        mode1_mass_ratio=0.544709,
+        mode1_pinned_hz=235.039,
+        mode1_zeta=0.140483,
+        mode1_gain_mnpv=1.29266,
+        mode1_angle_deg=52.9465,
+        mode2_mass_ratio=0.0660894,
+        mode2_pinned_hz=339.189,
+        mode2_zeta=0.0327421,
+        mode2_gain_ratio=0.45499,
+        mode2_angle_deg=-4.89982,
+        friction=0.671607,
     )
 
 
@@ -125,25 +129,28 @@ def quadruped() -> Robot:
 
     Assumed (the paper gives only "very similar behavior" to the hexapod, Sec. 6.2, and the
     shared 170 mm/s, Conclusion): 0.8 g, 2 PZTs, 14 mm long, and the hexapod's targets
-    (``data/paper_quadruped.json``). ``families.multi_leg_quadruped`` fitted by ``python -m
-    milligym.calibrate --family quadruped --generations 16 --population 32 --seeds 4
-    --start docs/calibration/fit_hexapod.json --initial-spread 0.15``. Fit report:
-    ``docs/calibration/fit_quadruped.md``.
+    (``data/paper_quadruped.json``). ``families.multi_leg_quadruped`` fitted from the
+    hexapod's stage-3 parameters by ``python -m milligym.calibrate --family quadruped
+    --generations 24 --population 40 --seeds 4 --initial-spread 0.2 --rng 5``, then
+    ``--generations 16 --population 40 --seeds 8 --window-s 2.0 --initial-spread 0.08
+    --rng 6`` from that (both without the 380/400 Hz bounds), then ``--generations 20
+    --population 40 --seeds 8 --window-s 2.0 --initial-spread 0.1 --rng 8``. Fit report:
+    ``docs/calibration/fit_quadruped.md`` (J = 0.0066).
     """
     from milligym.physics.families import multi_leg_quadruped
 
     return multi_leg_quadruped(
-        mode1_mass_ratio=0.377275,
-        mode1_pinned_hz=231.222,
-        mode1_zeta=0.0297314,
-        mode1_gain_mnpv=0.752354,
-        mode1_angle_deg=62.4438,
-        mode2_mass_ratio=0.0629123,
-        mode2_pinned_hz=341.17,
-        mode2_zeta=0.0450624,
-        mode2_gain_ratio=0.480029,
-        mode2_angle_deg=-13.1471,
-        friction=0.413286,
+        mode1_mass_ratio=0.587329,
+        mode1_pinned_hz=240.401,
+        mode1_zeta=0.142956,
+        mode1_gain_mnpv=0.910289,
+        mode1_angle_deg=52.0323,
+        mode2_mass_ratio=0.0789849,
+        mode2_pinned_hz=362.064,
+        mode2_zeta=0.0229936,
+        mode2_gain_ratio=0.53557,
+        mode2_angle_deg=-5.8691,
+        friction=0.596978,
     )
 
 
