@@ -63,3 +63,55 @@ def test_extension_bad_input():
         two_mode_biped(actuator_tau_s=-1.0)
     with pytest.raises(ValueError, match="friction must be >= 0"):
         two_mode_biped(friction=-0.5)
+
+
+# --------------------------------------------------------------- calibrated multi-leg robots
+@pytest.mark.parametrize(
+    ("name", "mass_g", "n_pzt"), [("hexapod", 1.2, 3), ("quadruped", 0.8, 2)]
+)
+def test_multi_leg_presets_are_their_shipped_fits(name, mass_g, n_pzt):
+    import json
+    from pathlib import Path
+
+    from milligym.physics.families import FAMILIES
+
+    robot = get_robot(name)
+    assert robot.mass_kg == pytest.approx(mass_g * 1e-3) and robot.n_pzt == n_pzt
+    fit = json.loads(
+        (Path(__file__).resolve().parents[2] / "docs" / "calibration" / f"fit_{name}.json")
+        .read_text()
+    )
+    family = FAMILIES[name][0]
+    refit = family(**fit["parameters"])
+    for mine, theirs in zip(robot.modes, refit.modes):
+        assert mine.natural_frequency_hz == pytest.approx(theirs.natural_frequency_hz, rel=1e-5)
+    f1, f2 = stance_frequencies_hz(robot)[:2]
+    # the paper's six-leg robot: ~230 and ~350 Hz (the fit leaves the second one higher)
+    assert 230 * 0.75 < f1 < 230 * 1.25 and 350 * 0.75 < f2 < 350 * 1.25
+
+
+@pytest.mark.parametrize("name", ["hexapod", "quadruped"])
+def test_multi_leg_presets_hit_the_papers_numbers(name):
+    from milligym.calibrate import evaluate_points
+
+    table = evaluate_points([get_robot(name)], [(2.0, 200.0), (350.0, 100.0)], range(4), 1.0)
+    jump_mm = table["jump_m"][0, 0] * 1e3
+    speed_mms = table["speed_mps"][0, 1] * 1e3
+    assert 0.75 < jump_mm < 1.25, jump_mm  # hops of ~1 mm (Sec. 6.2)
+    assert 170 * 0.75 < speed_mms < 170 * 1.25, speed_mms  # 170 mm/s (Table 1, Fig. 12)
+
+
+def test_hexapod_exact_matches_rk4_in_hopping_and_balances_energy():
+    robot = get_robot("hexapod")
+    a = simulate(robot, 2.0, 200.0, 1.5)
+    b = simulate(robot, 2.0, 200.0, 1.5, integrator="rk4", rk4_step_s=1 / 1400 / 400)
+    assert a.gait == "hop"
+    for name in ("mean_speed_mps", "jump_height_m", "energy_j"):
+        assert getattr(a, name) == pytest.approx(getattr(b, name), rel=1e-3), name
+    sim = Simulator(robot, diagnostics=True)
+    e0 = sim.mechanical_energy_j()
+    s = sim.advance(350.0, 100.0, 0.3).raw
+    budget = s[K.S_W_ACT] - s[K.S_DAMP] - s[K.S_IMPACT_LOSS] - s[K.S_FRICTION_LOSS]
+    assert abs(budget - (sim.mechanical_energy_j() - e0)) <= 1e-8 * (
+        abs(s[K.S_W_ACT]) + s[K.S_DAMP]
+    )
