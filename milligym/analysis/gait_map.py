@@ -6,9 +6,10 @@ per-cycle foot clearance (mean and 95th percentile), charging power, cost of tra
 eta (paper eq. 21) and the dominant gait label. Within each regime the local maxima of
 eta are found (Fig. 13b):
 
-* hopping regime: cells whose dominant gait is ``hop`` and whose jump is at least half
-  the largest hop in the map (so that micro-hops at a few volts, cheap but useless for
-  clearing anything, do not count);
+* hopping regime: cells where at least 3 in 4 realisations hop (regular hopping, the
+  calibration's threshold) and whose jump is at least half the largest hop in the map
+  (so that micro-hops at a few volts, cheap but useless for clearing anything, do not
+  count);
 * running regime: other cells moving forward at least twice as fast as the fastest hop
   (the fast resonant gait; at 200 Hz it is chaotic and classed ``irregular``).
 
@@ -38,6 +39,8 @@ from milligym.physics.simulator import cost_of_transport
 from milligym.physics.sweep import DEFAULT_CHUNK, constant_drive_schedule, run_lanes
 
 DATA_DIR = Path(__file__).resolve().parents[1] / "data"
+#: share of realisations that must hop for a cell to count as regular hopping
+REGULAR_HOP_FRACTION = 0.75
 
 
 @dataclass(frozen=True)
@@ -92,7 +95,9 @@ class GaitMap:
         )
 
     def regime_masks(self) -> dict[str, np.ndarray]:
-        hop = self.gait == gaits.HOP
+        # regular hopping: at least REGULAR_HOP_FRACTION of the realisations hop (a cell
+        # where the seeds split evenly between hop and irregular is not a regular hop)
+        hop = self.hop_fraction >= REGULAR_HOP_FRACTION
         if np.any(hop):
             # a hop worth the name: at least half the map's largest hop (the paper's
             # hopping "to traverse rougher terrain"); excludes micro-hops at a few volts

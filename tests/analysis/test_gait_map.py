@@ -1,0 +1,53 @@
+"""analysis.gait_map: the regime rules that pick the baselines' optimal drives."""
+
+import numpy as np
+
+from milligym.analysis.gait_map import REGULAR_HOP_FRACTION, GaitMap
+from milligym.physics import gait as gaits
+
+
+def _map(hop_fraction, speed_mps, jump_m, eta, gait):
+    shape = (1, len(speed_mps))
+    arrays = {
+        name: np.asarray(values, dtype=float).reshape(shape)
+        for name, values in (
+            ("hop_fraction", hop_fraction),
+            ("speed_mps", speed_mps),
+            ("jump_m", jump_m),
+            ("eta", eta),
+        )
+    }
+    zeros = np.zeros(shape)
+    result = GaitMap(
+        robot="test",
+        frequencies_hz=np.array([5.0, 14.0, 200.0, 220.0]),
+        voltages_v=np.array([160.0]),
+        seeds=[0, 1, 2, 3],
+        speed_sd_mps=zeros,
+        clearance_m=zeros,
+        clearance_p95_m=zeros,
+        power_w=zeros,
+        gait=np.asarray(gait, dtype=np.int64).reshape(shape),
+        **arrays,
+    )
+    result.find_local_maxima()
+    return result
+
+
+def test_a_cell_where_half_the_seeds_hop_is_not_a_regular_hop():
+    """14 Hz: 2 of 4 realisations hop (dominant 'hop' by a tie) at 20 mm/s. Counted as a
+    hop it would raise the running threshold to 40 mm/s and exclude the 34 mm/s run."""
+    hop, irregular = gaits.HOP, gaits.IRREGULAR
+    result = _map(
+        hop_fraction=[1.0, 0.5, 0.0, 0.0],
+        speed_mps=[0.012, 0.020, 0.034, 0.030],
+        jump_m=[1.2e-3, 1.3e-3, 0.3e-3, 0.3e-3],
+        eta=[0.005, 0.004, 0.006, 0.005],
+        gait=[hop, hop, irregular, irregular],
+    )
+    masks = result.regime_masks()
+    assert masks["hopping"].tolist() == [[True, False, False, False]]
+    assert masks["running"].tolist() == [[False, False, True, True]]
+    assert result.optimal_running.frequency_hz == 200.0
+    assert result.optimal_hopping.frequency_hz == 5.0
+    assert REGULAR_HOP_FRACTION == 0.75
