@@ -122,6 +122,12 @@ class RayBackend(_ContextManaged):
             )
         self.max_retries = max_retries
         self._started = False
+        if ray.is_initialized() and (address is not None or num_cpus is not None):
+            raise ValueError(
+                "Ray is already running in this process; address / num_cpus only apply "
+                f"when a backend starts or joins a cluster (got address={address!r}, "
+                f"num_cpus={num_cpus!r}); call ray.shutdown() first or pass neither"
+            )
         if not ray.is_initialized():
             try:
                 ray.init(
@@ -197,7 +203,7 @@ def _unwrap(ray: Any, ref: Any) -> Any:
     except ray.exceptions.RayTaskError as error:
         cause = error.cause if getattr(error, "cause", None) is not None else None
         if isinstance(cause, Exception):
-            raise cause from None
+            raise cause from error  # the chained RayTaskError carries the remote traceback
         raise
 
 
@@ -231,6 +237,11 @@ def make_backend(
     if name is None:
         name = "local"
     if not isinstance(name, str):
+        if isinstance(name, type):
+            raise TypeError(
+                f"backend must be an instance, not the class {name.__name__}; "
+                f"e.g. {name.__name__}() or one of {BACKENDS}"
+            )
         if hasattr(name, "map") and hasattr(name, "parallel_chunks"):
             return name
         raise TypeError(f"backend must be one of {BACKENDS} or a Backend, got {name!r}")

@@ -263,6 +263,8 @@ def evaluate(
     prepared = []
     for item in policies:
         kwargs = dict(env_kwargs)
+        if isinstance(item, Path):
+            item = str(item)
         if isinstance(item, str) and needs_privileged(item):
             kwargs["obs_mode"] = "privileged"
         probe = MilliGaitEnv(**kwargs)

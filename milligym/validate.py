@@ -49,6 +49,7 @@ from milligym.backends import (
     LocalBackend,
     add_backend_arguments,
     backend_from_args,
+    using_backend,
 )
 from milligym.physics import (
     GAITS,
@@ -2058,12 +2059,26 @@ def run_validation(
     out_dir: Path,
     settings: Settings,
     progress: bool = True,
-    backend: Backend | None = None,
+    backend: Backend | str | None = None,
 ) -> tuple[list[Section], Context]:
     """Run every registered section of every robot; returns the sections and the context.
 
-    ``backend``: where the sweeps' lanes run (:mod:`milligym.backends`; default local).
+    ``backend``: where the sweeps' lanes run (:mod:`milligym.backends`; default local; a
+    name starts one backend for the whole run).
     """
+    if backend is None:
+        return _run_validation(robots, out_dir, settings, progress, None)
+    with using_backend(backend) as runner:
+        return _run_validation(robots, out_dir, settings, progress, runner)
+
+
+def _run_validation(
+    robots: Sequence[str],
+    out_dir: Path,
+    settings: Settings,
+    progress: bool,
+    backend: Backend | None,
+) -> tuple[list[Section], Context]:
     ctx = Context(settings, out_dir, progress, backend)
     sections: list[Section] = []
     for name in robots:

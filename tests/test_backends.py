@@ -40,6 +40,11 @@ def test_bad_backend_choices_are_refused(kwargs, message):
         make_backend(**kwargs)
 
 
+def test_a_backend_class_is_not_a_backend():
+    with pytest.raises(TypeError, match="not the class LocalBackend"):
+        make_backend(LocalBackend)
+
+
 def test_weights_must_match_payloads():
     with pytest.raises(ValueError, match="2 weights for 3 payloads"):
         LocalBackend().map(str, [1, 2, 3], weights=[1, 1])
@@ -80,6 +85,11 @@ def test_ray_backend_bad_options():
         backends.RayBackend(address="auto", num_cpus=2)
 
 
+def test_options_for_an_already_running_ray_are_refused(cluster):
+    with pytest.raises(ValueError, match="Ray is already running in this process"):
+        backends.RayBackend(num_cpus=1)
+
+
 def test_ray_map_order_progress_and_cluster(cluster):
     assert cluster.cpus == 2
     seen = []
@@ -97,6 +107,17 @@ def test_chunk_exception_is_reraised_not_retried(cluster, tmp_path):
     with pytest.raises(ValueError, match="chunk refused its payload"):
         cluster.map(fails, [str(tmp_path)])
     assert (tmp_path / "attempts").read_text() == "x"
+
+
+def test_simulation_error_crosses_the_ray_boundary_intact(cluster):
+    from milligym.physics.batch import SimulationError
+
+    def paradox(payload):
+        raise SimulationError(f"lane {payload} (test): contact paradox", {"lane": payload})
+
+    with pytest.raises(SimulationError, match="contact paradox") as caught:
+        cluster.map(paradox, [3])
+    assert caught.value.state == {"lane": 3}
 
 
 def test_gait_map_on_ray_equals_local(cluster):
@@ -190,6 +211,22 @@ def test_evaluate_on_ray_equals_local(cluster):
         for metric, values in local[name].episodes.items():
             np.testing.assert_array_equal(remote[name].episodes[metric], values, err_msg=metric)
         assert remote[name].trajectory == local[name].trajectory
+
+
+def test_policy_objects_over_several_chunks_on_ray_equal_local(cluster):
+    """A Policy object (not a name) is pickled to the workers; 5 episodes in 3 chunks,
+    the recorded trajectory in the second chunk."""
+    from agents.registry import make_policy
+    from milligym.envs.milli_gait import MilliGaitEnv
+    from milligym.evaluation import run_policy
+
+    policy = make_policy("naive", MilliGaitEnv())
+    args = (policy, {}, 5, 1_000_000, 56)
+    local = run_policy(*args, chunk=2, trajectory_seed_index=3)
+    remote = run_policy(*args, chunk=2, trajectory_seed_index=3, backend=cluster)
+    for metric, values in local.episodes.items():
+        np.testing.assert_array_equal(remote.episodes[metric], values, err_msg=metric)
+    assert remote.trajectory == local.trajectory and len(local.trajectory["t_s"]) > 1
 
 
 def test_clis_take_the_ray_backend(cluster, tmp_path, capsys):

@@ -171,17 +171,19 @@ def test_million_steps_no_memory_growth_no_slowdown(flavour):
     total = 1_000_000 // n
     timings = []
     rss = []
+    # CPU time of this process (numba's threads included), not wall time: another
+    # process loading the machine must not read as a slowdown of the env
     for k in range(total):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         step(actions[k % 16])
-        timings.append(time.perf_counter() - t0)
+        timings.append(time.process_time() - t0)
         if k in (total // 10, total - 1):
             rss.append(_rss_mb())
     first = np.median(timings[total // 10 : total // 5])
     last = np.median(timings[-total // 10 :])
     print(
         f"{flavour}: {total * n} steps, RSS {rss[0]:.0f} -> {rss[1]:.0f} MB, "
-        f"median step {first * 1e3:.2f} -> {last * 1e3:.2f} ms, "
+        f"median step {first * 1e3:.2f} -> {last * 1e3:.2f} ms CPU, "
         f"{task.error_count} lane-steps truncated by a simulation error"
     )
     assert rss[1] - rss[0] < 50.0

@@ -24,6 +24,7 @@ import csv
 import json
 import sys
 import time
+import warnings
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -77,6 +78,8 @@ class GaitMap:
     hop_fraction: np.ndarray
     seconds: float = 0.0
     failed_lanes: int = 0
+    #: failed realisations per cell, (n_voltages, n_frequencies); None: none failed
+    failed_seeds: np.ndarray | None = None
     #: compute time of each chunk of lanes where it ran (s; the backend's per-chunk cost)
     chunk_seconds: list[float] = field(default_factory=list)
     local_maxima: dict[str, list[Excitation]] = field(default_factory=dict)
@@ -97,13 +100,18 @@ class GaitMap:
     def regime_masks(self) -> dict[str, np.ndarray]:
         # regular hopping: at least REGULAR_HOP_FRACTION of the realisations hop (a cell
         # where the seeds split evenly between hop and irregular is not a regular hop)
-        hop = self.hop_fraction >= REGULAR_HOP_FRACTION
+        # a cell with a failed realisation is no candidate for either optimum
+        usable = np.isfinite(self.speed_mps) & np.isfinite(self.jump_m)
+        if self.failed_seeds is not None:
+            usable &= self.failed_seeds == 0
+        hop = usable & (np.nan_to_num(self.hop_fraction) >= REGULAR_HOP_FRACTION)
         if np.any(hop):
             # a hop worth the name: at least half the map's largest hop (the paper's
             # hopping "to traverse rougher terrain"); excludes micro-hops at a few volts
             hop &= self.jump_m >= 0.5 * float(np.max(np.where(hop, self.jump_m, 0.0)))
         fastest_hop = float(np.max(np.where(hop, self.speed_mps, 0.0), initial=0.0))
-        run = (~hop) & (self.speed_mps >= 2.0 * fastest_hop) & (self.speed_mps > 0.0)
+        speed = np.where(usable, self.speed_mps, 0.0)
+        run = usable & (~hop) & (speed >= 2.0 * fastest_hop) & (speed > 0.0)
         return {"hopping": hop, "running": run}
 
     def find_local_maxima(self) -> None:
@@ -249,30 +257,42 @@ def gait_map(
     power = s[..., K.S_ENERGY] / dur
     jump = s[..., K.S_COM_MAX] - s[..., K.S_COM_MIN]
     clearance = s[..., K.S_CLEAR_SUM] / np.maximum(s[..., K.S_CYCLES], 1.0)
-    codes = gaits.classify(np.nan_to_num(stats)).reshape(n_v, n_f, seeds)
+    failed = sweep.failed.reshape(n_v, n_f, seeds)
+    # failed lanes (NaN) count in no mean, share or gait vote; their cells stay out of
+    # both regimes (see GaitMap.regime_masks)
+    codes = np.where(failed, -1, gaits.classify(np.nan_to_num(stats)).reshape(n_v, n_f, seeds))
     dominant = np.zeros((n_v, n_f), dtype=np.int64)
     for code in range(len(gaits.GAITS)):
         count = np.sum(codes == code, axis=2)
         better = count > np.sum(codes == dominant[..., None], axis=2)
         dominant = np.where(better, code, dominant)
-    mean_speed = speed.mean(axis=2)
-    mean_power = power.mean(axis=2)
+    survivors = np.sum(~failed, axis=2)
+    with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN cells stay NaN
+        mean_speed = np.nanmean(speed, axis=2)
+        mean_power = np.nanmean(power, axis=2)
+        speed_sd = np.nanstd(speed, axis=2)
+        mean_jump = np.nanmean(jump, axis=2)
+        mean_clearance = np.nanmean(clearance, axis=2)
+        clearance_p95 = np.nanpercentile(s[..., K.S_FOOT_MAX], 95, axis=2)
+        hop_fraction = np.sum(codes == gaits.HOP, axis=2) / survivors
     result = GaitMap(
         robot=base.name,
         frequencies_hz=freqs,
         voltages_v=volts,
         seeds=list(range(seeds)),
         speed_mps=mean_speed,
-        speed_sd_mps=speed.std(axis=2),
-        jump_m=jump.mean(axis=2),
-        clearance_m=clearance.mean(axis=2),
-        clearance_p95_m=np.percentile(s[..., K.S_FOOT_MAX], 95, axis=2),
+        speed_sd_mps=speed_sd,
+        jump_m=mean_jump,
+        clearance_m=mean_clearance,
+        clearance_p95_m=clearance_p95,
         power_w=mean_power,
         eta=cost_of_transport(base.mass_kg, base.gravity_mps2, mean_speed, mean_power),
         gait=dominant,
-        hop_fraction=np.mean(codes == gaits.HOP, axis=2),
+        hop_fraction=hop_fraction,
         seconds=time.perf_counter() - start,
         failed_lanes=len(sweep.errors),
+        failed_seeds=np.sum(failed, axis=2),
         chunk_seconds=sweep.chunk_seconds,
     )
     result.find_local_maxima()

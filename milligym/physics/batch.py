@@ -49,7 +49,39 @@ class SimulationError(RuntimeError):
 
     def __init__(self, message: str, state: dict[str, object]):
         super().__init__(f"{message}; state: {state}")
+        self.message = message
         self.state = state
+
+    def __reduce__(self):
+        # picklable with its two arguments (a Ray task's error travels pickled)
+        return (type(self), (self.message, self.state))
+
+
+def validate_drive(
+    robots: Sequence[Robot],
+    frequency_hz: np.ndarray,
+    voltage_v: np.ndarray,
+    duration_s: np.ndarray,
+) -> None:
+    """Raise ``ValueError`` naming the first bad lane value (arrays: one entry per lane)."""
+    for name, arr, low, high, unit in (
+        ("frequency_hz", frequency_hz, 0.0, MAX_FREQUENCY_HZ, "Hz"),
+        ("duration_s", duration_s, 0.0, MAX_DURATION_S, "s"),
+    ):
+        bad = ~np.isfinite(arr) | (arr <= low) | (arr > high)
+        if np.any(bad):
+            lane = int(np.flatnonzero(bad)[0])
+            raise ValueError(
+                f"{name}[{lane}] must be in ({low:g}, {high:g}] {unit}, got {arr[lane]!r}"
+            )
+    v_max = np.array([r.max_voltage_v for r in robots])
+    bad = ~np.isfinite(voltage_v) | (voltage_v < 0.0) | (voltage_v > v_max)
+    if np.any(bad):
+        lane = int(np.flatnonzero(bad)[0])
+        raise ValueError(
+            f"voltage_v[{lane}] must be in [0, {v_max[lane]:g}] V "
+            f"(robot {robots[lane].name!r}), got {voltage_v[lane]!r}"
+        )
 
 
 def check_contact_model(robot: Robot, terrain: Terrain) -> None:
@@ -219,24 +251,7 @@ class BatchSimulator:
         self, frequency_hz: np.ndarray, voltage_v: np.ndarray, duration_s: np.ndarray
     ) -> None:
         """Raise ``ValueError`` naming the first bad lane value."""
-        for name, arr, low, high, unit in (
-            ("frequency_hz", frequency_hz, 0.0, MAX_FREQUENCY_HZ, "Hz"),
-            ("duration_s", duration_s, 0.0, MAX_DURATION_S, "s"),
-        ):
-            bad = ~np.isfinite(arr) | (arr <= low) | (arr > high)
-            if np.any(bad):
-                lane = int(np.flatnonzero(bad)[0])
-                raise ValueError(
-                    f"{name}[{lane}] must be in ({low:g}, {high:g}] {unit}, got {arr[lane]!r}"
-                )
-        v_max = np.array([r.max_voltage_v for r in self.robots])
-        bad = ~np.isfinite(voltage_v) | (voltage_v < 0.0) | (voltage_v > v_max)
-        if np.any(bad):
-            lane = int(np.flatnonzero(bad)[0])
-            raise ValueError(
-                f"voltage_v[{lane}] must be in [0, {v_max[lane]:g}] V "
-                f"(robot {self.robots[lane].name!r}), got {voltage_v[lane]!r}"
-            )
+        validate_drive(self.robots, frequency_hz, voltage_v, duration_s)
 
     def advance(
         self,

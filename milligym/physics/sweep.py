@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from milligym.physics import kernels as K
-from milligym.physics.batch import BatchSimulator, SimulationError
+from milligym.physics.batch import BatchSimulator, SimulationError, validate_drive
 from milligym.physics.robot import Robot
 
 #: lanes per chunk: ~0.1-1 s of kernel work, well above a Ray task's ~1 ms overhead
@@ -124,8 +124,20 @@ def run_lanes(
         ("transient_s", transient_s),
         ("window_s", window_s),
     ):
-        arr = np.broadcast_to(np.asarray(values, dtype=float), (n,))
-        columns[name] = arr
+        arr = np.asarray(values, dtype=float)
+        if arr.ndim > 1 or (arr.ndim == 1 and arr.size != n):
+            raise ValueError(
+                f"{name} must be a scalar or one value per lane ({n}), got shape {arr.shape}"
+            )
+        columns[name] = np.broadcast_to(arr, (n,))
+    # every lane checked here, named by its index in the caller's arrays, before any runs
+    validate_drive(robots, columns["frequency_hz"], columns["voltage_v"], columns["window_s"])
+    bad = ~np.isfinite(columns["transient_s"]) | (columns["transient_s"] < 0.0)
+    if np.any(bad):
+        lane = int(np.flatnonzero(bad)[0])
+        raise ValueError(
+            f"transient_s[{lane}] must be finite and >= 0 s, got {columns['transient_s'][lane]!r}"
+        )
     order = np.random.default_rng(12345).permutation(n) if shuffle else np.arange(n)
     pieces = [order[lo : lo + chunk] for lo in range(0, n, chunk)]
     with using_backend(backend) as runner:
@@ -148,7 +160,11 @@ def run_lanes(
         stats[idx] = res.window_stats
         transient[idx] = res.transient_stats
         for local, message in res.errors.items():
-            errors[int(idx[local])] = message
+            lane = int(idx[local])
+            # the message names the lane of its one-lane rerun ("lane 0 ..."): renumber
+            if message.startswith("lane 0 "):
+                message = f"lane {lane} " + message[len("lane 0 ") :]
+            errors[lane] = message
     return SweepResult(
         stats=stats,
         transient_stats=transient,

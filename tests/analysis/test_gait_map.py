@@ -51,3 +51,39 @@ def test_a_cell_where_half_the_seeds_hop_is_not_a_regular_hop():
     assert result.optimal_running.frequency_hz == 200.0
     assert result.optimal_hopping.frequency_hz == 5.0
     assert REGULAR_HOP_FRACTION == 0.75
+
+
+def test_a_failed_lane_leaves_its_cell_out_and_the_regimes_intact(monkeypatch):
+    """One failed realisation (NaN) must not turn the map's means or regimes into NaN."""
+    from milligym.analysis.gait_map import gait_map
+    from milligym.physics import get_robot, sweep
+    from milligym.physics.batch import SimulationError
+
+    grid = ([3.0, 8.0, 200.0, 230.0], [60.0, 160.0])
+    clean = gait_map("biped", *grid, seeds=4, window_s=0.5, progress=False)
+    doomed = get_robot("biped").with_spread(0)
+    real = sweep.BatchSimulator
+
+    class FailsAt8Hz(real):
+        def __init__(self, lanes, *args, **kwargs):
+            super().__init__(lanes, *args, **kwargs)
+            self._doomed = [r == doomed for r in lanes]
+
+        def advance(self, frequency_hz, *args, **kwargs):
+            f = np.broadcast_to(frequency_hz, (len(self._doomed),))
+            if any(d and fk == 8.0 for d, fk in zip(self._doomed, f)):
+                raise SimulationError("lane 0 (test): contact paradox", {})
+            return super().advance(frequency_hz, *args, **kwargs)
+
+    monkeypatch.setattr(sweep, "BatchSimulator", FailsAt8Hz)
+    hurt = gait_map("biped", *grid, seeds=4, window_s=0.5, progress=False)
+    assert hurt.failed_lanes == 2  # seed 0 at 8 Hz, at both voltages
+    assert hurt.failed_seeds[:, 1].tolist() == [1, 1]
+    assert np.all(np.isfinite(hurt.speed_mps)) and np.all(np.isfinite(hurt.jump_m))
+    masks, clean_masks = hurt.regime_masks(), clean.regime_masks()
+    assert not masks["hopping"][:, 1].any() and not masks["running"][:, 1].any()
+    keep = np.ones(4, dtype=bool)
+    keep[1] = False
+    for name in ("hopping", "running"):
+        np.testing.assert_array_equal(masks[name][:, keep], clean_masks[name][:, keep])
+    assert hurt.optimal_hopping is not None and hurt.optimal_hopping.frequency_hz == 3.0

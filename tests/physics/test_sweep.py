@@ -68,7 +68,7 @@ def test_failed_lane_is_nan_with_its_message_and_others_survive(monkeypatch):
     monkeypatch.setattr(sweep, "BatchSimulator", Failing)
     result = sweep.run_lanes(robots, f, v, transient, window, chunk=4, shuffle=False)
     assert list(result.errors) == [5]
-    assert "contact paradox" in result.errors[5]
+    assert result.errors[5].startswith("lane 5 (test): contact paradox")
     assert result.failed.tolist() == [k == 5 for k in range(10)]
     assert np.all(np.isnan(result.stats[5]))
     keep = np.arange(10) != 5
@@ -87,3 +87,33 @@ def test_bad_chunk_is_refused(chunk):
     robots, f, v, transient, window = _lanes(2)
     with pytest.raises(ValueError, match="chunk must be a positive integer"):
         sweep.run_lanes(robots, f, v, transient, window, chunk=chunk)
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"f": 7, "value": -2.0}, r"frequency_hz\[7\] must be in \(0, "),
+        ({"v": 3, "value": 500.0}, r"voltage_v\[3\] must be in \[0, 200\] V"),
+        ({"window": 9, "value": 0.0}, r"duration_s\[9\] must be in \(0, "),
+        ({"transient": 2, "value": np.nan}, r"transient_s\[2\] must be finite"),
+    ],
+)
+def test_bad_lane_is_named_by_its_own_index_before_anything_runs(change, message, monkeypatch):
+    robots, f, v, transient, window = _lanes(12)
+    arrays = {"f": f, "v": v, "transient": transient, "window": window}
+    (key, lane), value = next(iter(change.items())), change["value"]
+    arrays[key] = arrays[key].copy()
+    arrays[key][lane] = value
+    ran = []
+    monkeypatch.setattr(sweep, "simulate_chunk", lambda chunk: ran.append(chunk))
+    with pytest.raises(ValueError, match=message):
+        sweep.run_lanes(
+            robots, arrays["f"], arrays["v"], arrays["transient"], arrays["window"], chunk=4
+        )
+    assert ran == []
+
+
+def test_arrays_of_the_wrong_length_are_refused():
+    robots, f, v, transient, window = _lanes(6)
+    with pytest.raises(ValueError, match=r"voltage_v must be a scalar or one value per lane \(6\)"):
+        sweep.run_lanes(robots, f, v[:4], transient, window)
