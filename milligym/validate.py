@@ -1497,11 +1497,10 @@ def multi_leg_checks(ctx: Context, name: str) -> Section:
             f"Over all voltages the model's best is {best_any[0] * MM:.3g} mm/s (at "
             f"{best_any[1]}); there the real robots tumble (Sec. 6.2), which this planar "
             "model cannot show.",
-            why=f"The fit (data/paper_{name}.json) bounds the 100 V speed at 212.5 mm/s "
-            "(+25 %) at 280-700 Hz and meets 170 mm/s at 350 Hz; its speed peak sits near the "
-            "second standing resonance (~400 Hz, not the paper's 350 Hz), between the "
-            "bounded frequencies, and this longer, 16-seed ensemble lands a few per cent "
-            "above the bound."
+            why=f"The fit (data/paper_{name}.json) bounds the 100 V speed at 170 mm/s at "
+            "280-700 Hz and targets 170 mm/s at 350 Hz; its speed peak sits near the second "
+            "standing resonance (~400 Hz, not the paper's 350 Hz), where this longer, "
+            "16-seed ensemble lands above the bound."
             if name in ("hexapod", "quadruped")
             else "",
         )

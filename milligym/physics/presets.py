@@ -96,7 +96,7 @@ def hexapod() -> Robot:
 
     ``families.multi_leg``: 1.2 g, 3 PZTs of Table 2's 4 nF, two collective leg modes,
     Coulomb friction. Fitted to ``data/paper_hexapod.json`` (170 mm/s at the second
-    resonance, 350 Hz/100 V, and no faster elsewhere at 100 V; eta = 0.117 running at
+    resonance, 350 Hz/100 V, and nothing faster at 100 V; eta = 0.117 running at
     17 mm/s, 0.029 in the bipolar convention, at an inferred 230 Hz/18 V; hops of at most
     ~1 mm) in four stages, each starting from the last: ``python -m milligym.calibrate
     --family hexapod`` with ``--generations 14 --population 32 --seeds 4``; ``24 40 12
@@ -104,23 +104,24 @@ def hexapod() -> Robot:
     1f564c3, before the upper bounds and the 200 V jump target);
     ``30 48 4 --initial-spread 0.25 --rng 3`` and ``16 40 8 --window-s 2.0
     --initial-spread 0.08 --rng 4`` (on the dataset without the 380/400 Hz bounds);
-    ``20 40 8 --window-s 2.0 --initial-spread 0.1 --rng 7``. Fit report:
-    ``docs/calibration/fit_hexapod.md`` (J = 0.010).
+    ``20 40 8 --window-s 2.0 --initial-spread 0.1 --rng 7`` (speed bounds at +25 %);
+    ``20 40 8 --window-s 2.0 --initial-spread 0.1 --rng 9`` (speed bounds at 170 mm/s,
+    the shipped dataset). Fit report: ``docs/calibration/fit_hexapod.md`` (J = 0.039).
     """
     from milligym.physics.families import multi_leg_hexapod
 
     return multi_leg_hexapod(
-        mode1_mass_ratio=0.544709,
-        mode1_pinned_hz=235.039,
-        mode1_zeta=0.140483,
-        mode1_gain_mnpv=1.29266,
-        mode1_angle_deg=52.9465,
-        mode2_mass_ratio=0.0660894,
-        mode2_pinned_hz=339.189,
-        mode2_zeta=0.0327421,
-        mode2_gain_ratio=0.45499,
-        mode2_angle_deg=-4.89982,
-        friction=0.671607,
+        mode1_mass_ratio=0.6,
+        mode1_pinned_hz=241.642,
+        mode1_zeta=0.152516,
+        mode1_gain_mnpv=1.40014,
+        mode1_angle_deg=53.7606,
+        mode2_mass_ratio=0.0686063,
+        mode2_pinned_hz=339.88,
+        mode2_zeta=0.0366424,
+        mode2_gain_ratio=0.41693,
+        mode2_angle_deg=-4.64367,
+        friction=0.677023,
     )
 
 
@@ -134,23 +135,24 @@ def quadruped() -> Robot:
     --generations 24 --population 40 --seeds 4 --initial-spread 0.2 --rng 5``, then
     ``--generations 16 --population 40 --seeds 8 --window-s 2.0 --initial-spread 0.08
     --rng 6`` from that (both without the 380/400 Hz bounds), then ``--generations 20
-    --population 40 --seeds 8 --window-s 2.0 --initial-spread 0.1 --rng 8``. Fit report:
-    ``docs/calibration/fit_quadruped.md`` (J = 0.0066).
+    --population 40 --seeds 8 --window-s 2.0 --initial-spread 0.1 --rng 8`` (speed bounds
+    at +25 %) and the same with ``--rng 10`` on the shipped dataset (bounds at 170 mm/s).
+    Fit report: ``docs/calibration/fit_quadruped.md`` (J = 0.041).
     """
     from milligym.physics.families import multi_leg_quadruped
 
     return multi_leg_quadruped(
-        mode1_mass_ratio=0.587329,
-        mode1_pinned_hz=240.401,
-        mode1_zeta=0.142956,
-        mode1_gain_mnpv=0.910289,
-        mode1_angle_deg=52.0323,
-        mode2_mass_ratio=0.0789849,
-        mode2_pinned_hz=362.064,
-        mode2_zeta=0.0229936,
-        mode2_gain_ratio=0.53557,
-        mode2_angle_deg=-5.8691,
-        friction=0.596978,
+        mode1_mass_ratio=0.597746,
+        mode1_pinned_hz=236.304,
+        mode1_zeta=0.144901,
+        mode1_gain_mnpv=0.880088,
+        mode1_angle_deg=50.1873,
+        mode2_mass_ratio=0.0785565,
+        mode2_pinned_hz=363.63,
+        mode2_zeta=0.0227568,
+        mode2_gain_ratio=0.461541,
+        mode2_angle_deg=-5.08592,
+        friction=0.475958,
     )
 
 
