@@ -98,7 +98,8 @@ def hexapod() -> Robot:
     Coulomb friction. Fitted to ``data/paper_hexapod.json`` (170 mm/s at the second
     resonance, 350 Hz/100 V, and nothing faster at 100 V; eta = 0.117 running at
     17 mm/s, 0.029 in the bipolar convention, at an inferred 230 Hz/18 V; hops of at most
-    ~1 mm) in four stages, each starting from the last: ``python -m milligym.calibrate
+    ~1 mm) in six stages, each starting from the last (earlier stages on the dataset
+    versions in git history): ``python -m milligym.calibrate
     --family hexapod`` with ``--generations 14 --population 32 --seeds 4``; ``24 40 12
     --window-s 2.0 --initial-spread 0.08 --rng 1`` (these two on the dataset of commit
     1f564c3, before the upper bounds and the 200 V jump target);
