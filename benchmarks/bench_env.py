@@ -31,18 +31,22 @@ def best(fn, repeats=3):
     return max(out)
 
 
-def single(drive, steps=400):
-    env = gym.make("MilliGait-v0", course="flat", max_episode_steps=10**6)
-    env.reset(seed=0)
-    action = env.unwrapped.to_normalized(*drive)
+def steps_per_s(env, action, steps: int, lanes: int = 1) -> float:
+    """Best-of-3 env steps per second (``lanes`` steps per call), after one warm-up pass."""
 
     def go():
         for _ in range(steps):
             env.step(action)
-        return steps
+        return steps * lanes
 
     go()
     return best(go)
+
+
+def single(drive, steps=400):
+    env = gym.make("MilliGait-v0", course="flat", max_episode_steps=10**6)
+    env.reset(seed=0)
+    return steps_per_s(env, env.unwrapped.to_normalized(*drive), steps)
 
 
 def vector(n, native, steps=60, drive=RUN):
@@ -53,15 +57,7 @@ def vector(n, native, steps=60, drive=RUN):
                                                           max_episode_steps=10**6)] * n)
     venv.reset(seed=0)
     probe = gym.make("MilliGait-v0")
-    actions = np.tile(probe.unwrapped.to_normalized(*drive), (n, 1))
-
-    def go():
-        for _ in range(steps):
-            venv.step(actions)
-        return steps * n
-
-    go()
-    return best(go)
+    return steps_per_s(venv, np.tile(probe.unwrapped.to_normalized(*drive), (n, 1)), steps, n)
 
 
 def sb3(n=16, steps=60, dummy=False):
@@ -76,15 +72,7 @@ def sb3(n=16, steps=60, dummy=False):
         venv = MilliGaitSB3VecEnv(num_envs=n, seed=0, course="flat", max_episode_steps=10**6)
     venv.reset()
     probe = gym.make("MilliGait-v0")
-    actions = np.tile(probe.unwrapped.to_normalized(*RUN), (n, 1))
-
-    def go():
-        for _ in range(steps):
-            venv.step(actions)
-        return steps * n
-
-    go()
-    return best(go)
+    return steps_per_s(venv, np.tile(probe.unwrapped.to_normalized(*RUN), (n, 1)), steps, n)
 
 
 def frame_ms():

@@ -23,13 +23,14 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
-from typing import Any, Protocol
+from typing import Any
 
 BACKENDS = ("local", "ray")
 
 
-class Backend(Protocol):
-    """Runs ``fn`` on every payload; results in payload order."""
+class Backend:
+    """Runs a function on every payload; results in payload order. ``with backend:``
+    closes it at the end. Subclasses implement :meth:`_run`."""
 
     name: str
     #: whether the batched kernel may use numba's threads inside one chunk
@@ -41,13 +42,24 @@ class Backend(Protocol):
         payloads: Sequence[Any],
         weights: Sequence[int] | None = None,
         progress: Callable[[int], None] | None = None,
-    ) -> list[Any]: ...
+    ) -> list[Any]:
+        """``[fn(p) for p in payloads]``; ``progress(weight)`` as each one finishes
+        (weights default to 1 per payload)."""
+        if weights is None:
+            weights = [1] * len(payloads)
+        weights = list(weights)
+        if len(weights) != len(payloads):
+            raise ValueError(f"{len(weights)} weights for {len(payloads)} payloads")
+        return self._run(fn, payloads, weights, progress or (lambda weight: None))
 
-    def close(self) -> None: ...
-
-
-class _ContextManaged:
-    """``with backend:`` closes it at the end."""
+    def _run(
+        self,
+        fn: Callable[[Any], Any],
+        payloads: Sequence[Any],
+        weights: list[int],
+        progress: Callable[[int], None],
+    ) -> list[Any]:
+        raise NotImplementedError
 
     def close(self) -> None:
         pass
@@ -59,7 +71,7 @@ class _ContextManaged:
         self.close()
 
 
-class LocalBackend(_ContextManaged):
+class LocalBackend(Backend):
     """Chunks one after another in this process.
 
     Args:
@@ -72,26 +84,18 @@ class LocalBackend(_ContextManaged):
     def __init__(self, parallel: bool = True) -> None:
         self.parallel_chunks = bool(parallel)
 
-    def map(
-        self,
-        fn: Callable[[Any], Any],
-        payloads: Sequence[Any],
-        weights: Sequence[int] | None = None,
-        progress: Callable[[int], None] | None = None,
-    ) -> list[Any]:
-        weights = _weights(payloads, weights)
+    def _run(self, fn, payloads, weights, progress) -> list[Any]:
         results = []
         for payload, weight in zip(payloads, weights):
             results.append(fn(payload))
-            if progress is not None:
-                progress(weight)
+            progress(weight)
         return results
 
     def __repr__(self) -> str:
         return f"LocalBackend(parallel={self.parallel_chunks})"
 
 
-class RayBackend(_ContextManaged):
+class RayBackend(Backend):
     """One Ray task per chunk on a local or remote Ray cluster.
 
     Args:
@@ -150,15 +154,8 @@ class RayBackend(_ContextManaged):
         """Cores the cluster offers."""
         return int(self._ray.cluster_resources().get("CPU", 0))
 
-    def map(
-        self,
-        fn: Callable[[Any], Any],
-        payloads: Sequence[Any],
-        weights: Sequence[int] | None = None,
-        progress: Callable[[int], None] | None = None,
-    ) -> list[Any]:
+    def _run(self, fn, payloads, weights, progress) -> list[Any]:
         ray = self._ray
-        weights = _weights(payloads, weights)
         task = ray.remote(num_cpus=1, max_retries=self.max_retries, retry_exceptions=False)(
             _call
         )
@@ -173,8 +170,7 @@ class RayBackend(_ContextManaged):
                 for ref in done:
                     k = where[ref]
                     results[k] = _unwrap(ray, ref)
-                    if progress is not None:
-                        progress(weights[k])
+                    progress(weights[k])
         except BaseException:
             for ref in pending:
                 ray.cancel(ref, force=True)
@@ -207,15 +203,6 @@ def _unwrap(ray: Any, ref: Any) -> Any:
         raise
 
 
-def _weights(payloads: Sequence[Any], weights: Sequence[int] | None) -> list[int]:
-    if weights is None:
-        return [1] * len(payloads)
-    weights = list(weights)
-    if len(weights) != len(payloads):
-        raise ValueError(f"{len(weights)} weights for {len(payloads)} payloads")
-    return weights
-
-
 def require_ray() -> Any:
     """Import Ray or say how to install it."""
     try:
@@ -242,7 +229,7 @@ def make_backend(
                 f"backend must be an instance, not the class {name.__name__}; "
                 f"e.g. {name.__name__}() or one of {BACKENDS}"
             )
-        if hasattr(name, "map") and hasattr(name, "parallel_chunks"):
+        if isinstance(name, Backend):
             return name
         raise TypeError(f"backend must be one of {BACKENDS} or a Backend, got {name!r}")
     if name == "local":

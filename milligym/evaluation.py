@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from milligym._progress import counter_bar
 from milligym.training.io import atomic_write_json, atomic_write_text
 
 HELD_OUT_SEED_BASE = 1_000_000
@@ -271,7 +272,7 @@ def evaluate(
         policy = make_policy(item, probe) if isinstance(item, str) else item
         prepared.append((item, policy, kwargs))
     with using_backend(backend) as runner:
-        bar = _progress(len(prepared) * episodes, progress)
+        bar = counter_bar(len(prepared) * episodes, "episodes", "ep", progress)
         results: dict[str, PolicyResult] = {}
         t0 = time.perf_counter()
         for item, policy, kwargs in prepared:
@@ -308,24 +309,6 @@ def evaluate(
             },
         )
     return results
-
-
-def _progress(total: int, enabled: bool):
-    if not enabled:
-        return lambda n, close=False: None
-    try:
-        from tqdm import tqdm
-
-        bar = tqdm(total=total, desc="episodes", unit="ep")
-
-        def update(n: int, close: bool = False) -> None:
-            bar.update(n)
-            if close:
-                bar.close()
-
-        return update
-    except ImportError:
-        return lambda n, close=False: None
 
 
 def summary_table(results: dict[str, PolicyResult]) -> list[dict[str, Any]]:

@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import sys
 import time
 import warnings
 from dataclasses import asdict, dataclass, field
@@ -31,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from milligym._progress import counter_bar
 from milligym.backends import add_backend_arguments, backend_from_args
 from milligym.physics import gait as gaits
 from milligym.physics import kernels as K
@@ -237,7 +237,7 @@ def gait_map(
     f = np.array([freqs[jf] for _, jf, _ in cells])
     v = np.array([volts[iv] for iv, _, _ in cells])
     transient, window = constant_drive_schedule(f, window_s)
-    bar = _bar(len(cells), progress)
+    bar = counter_bar(len(cells), "gait map", "cell-seed", progress, plain_every=2048)
     sweep = run_lanes(
         [realisations[s] for _, _, s in cells],
         f,
@@ -297,31 +297,6 @@ def gait_map(
     )
     result.find_local_maxima()
     return result
-
-
-def _bar(total: int, enabled: bool):
-    if not enabled:
-        return lambda n, close=False: None
-    try:
-        from tqdm import tqdm
-
-        bar = tqdm(total=total, desc="gait map", unit="cell-seed")
-
-        def update(n: int, close: bool = False) -> None:
-            bar.update(n)
-            if close:
-                bar.close()
-
-        return update
-    except ImportError:
-        done = [0]
-
-        def update_plain(n: int, close: bool = False) -> None:
-            done[0] += n
-            if close or done[0] % 2048 < n:
-                print(f"gait map: {done[0]}/{total}", file=sys.stderr, flush=True)
-
-        return update_plain
 
 
 def plot(result: GaitMap, out_dir: Path) -> tuple[Path, Path]:

@@ -192,7 +192,7 @@ class MilliGaitEnv(gym.Env):
         )
         obs = out["obs"][0].copy()
         info = {
-            key: _scalar(val[0])
+            key: python_scalar(val[0])
             for key, val in out.items()
             if key not in ("obs", "reward", "terminated")
         }
@@ -225,7 +225,7 @@ class MilliGaitEnv(gym.Env):
             self._renderer = None
 
 
-def _scalar(value: Any) -> Any:
+def python_scalar(value: Any) -> Any:
     """Python scalars at the Gymnasium boundary."""
     if isinstance(value, np.bool_):
         return bool(value)

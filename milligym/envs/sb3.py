@@ -23,6 +23,7 @@ except ImportError as error:  # pragma: no cover - exercised without the extra
         "milligym.envs.sb3 needs stable-baselines3: pip install 'milligym[train]'"
     ) from error
 
+from milligym.envs.milli_gait import python_scalar
 from milligym.envs.task import DEFAULT_HORIZON_STEPS, GaitTask, TaskConfig
 
 
@@ -95,7 +96,9 @@ class MilliGaitSB3VecEnv(VecEnv):
         infos: list[dict[str, Any]] = []
         for lane in range(self.num_envs):
             info = {
-                k: _py(v[lane]) for k, v in out.items() if k not in ("obs", "reward", "terminated")
+                k: python_scalar(v[lane])
+                for k, v in out.items()
+                if k not in ("obs", "reward", "terminated")
             }
             if dones[lane]:
                 info["terminal_observation"] = obs[lane].copy()
@@ -142,12 +145,3 @@ class MilliGaitSB3VecEnv(VecEnv):
             return [indices]
         return list(indices)
 
-
-def _py(value: Any) -> Any:
-    if isinstance(value, np.bool_):
-        return bool(value)
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.floating):
-        return float(value)
-    return value
