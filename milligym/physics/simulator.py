@@ -22,6 +22,7 @@ from milligym.physics.batch import (
     SimulationError,
     lane_state,
 )
+from milligym.physics.metrics import averaging_window, cost_of_transport, window_metrics
 from milligym.physics.presets import get_robot
 from milligym.physics.robot import Robot
 from milligym.physics.terrain import Terrain
@@ -97,18 +98,6 @@ class SimulationResult:
     def psi_z_max(self) -> float:
         """Paper eq. 17: max CoM height over z_eq (at this voltage)."""
         return self.max_com_height_m / self.robot.groups(self.voltage_v).z_eq_m
-
-
-def cost_of_transport(mass_kg, gravity, speed_mps, power_w):
-    """Paper eq. 21: eta = M g v / (2 n_PZT P), with ``power_w`` = n_PZT P (all PZTs).
-
-    The factor 2 is the paper's; see docs for how the energy convention changes eta.
-    Works on scalars and arrays; zero power gives eta = 0.
-    """
-    power = np.asarray(power_w, dtype=float)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        eta = np.where(power > 0.0, mass_kg * gravity * np.asarray(speed_mps) / (2.0 * power), 0.0)
-    return float(eta) if eta.ndim == 0 else eta
 
 
 def period_stats(row: np.ndarray) -> PeriodStats:
@@ -320,20 +309,6 @@ class Simulator:
         return np.concatenate(self._cycles) if self._cycles else np.zeros((0, K.NCYC))
 
 
-def averaging_window(frequency_hz: float, duration_s: float) -> tuple[float, float]:
-    """(transient, window) lengths (s): whole periods after max(2 periods, 0.2 s)."""
-    n_transient = max(2, math.ceil(0.2 * frequency_hz - 1e-9))
-    transient = n_transient / frequency_hz
-    n_window = math.floor((duration_s - transient) * frequency_hz + 1e-9)
-    if n_window < 1:
-        raise ValueError(
-            f"duration_s={duration_s:g} s is too short at {frequency_hz:g} Hz: the averaging "
-            f"window starts after a {transient:g} s transient and needs at least one whole "
-            f"period; allowed: duration_s >= {transient + 1.0 / frequency_hz:g} s"
-        )
-    return transient, n_window / frequency_hz
-
-
 def simulate(
     robot: str | Robot = "table2",
     frequency_hz: float = 2.0,
@@ -385,8 +360,9 @@ def simulate(
     if rest > 1e-12:
         energy += sim.advance(f, voltage_v, rest).energy_j
     raw = win.raw
-    speed = win.mean_speed_mps
-    power = win.energy_j / window
+    measured = window_metrics(raw, sim.robot)
+    speed = float(measured.speed_mps)
+    power = float(measured.power_w)
     cycles = sim.cycles()[n_cycles_before : n_cycles_before + win.n_cycles]
     traj = sim.trajectory() if record else None
     max_speed = float("nan")
@@ -403,16 +379,14 @@ def simulate(
         window_s=window,
         mean_speed_mps=speed,
         max_speed_mps=max_speed,
-        jump_height_m=win.max_com_height_m - win.min_com_height_m,
+        jump_height_m=float(measured.jump_m),
         max_com_height_m=win.max_com_height_m,
         max_foot_height_m=win.max_foot_height_m,
-        mean_clearance_m=float(raw[K.S_CLEAR_SUM] / raw[K.S_CYCLES]) if raw[K.S_CYCLES] else 0.0,
+        mean_clearance_m=float(measured.clearance_m),
         energy_j=energy,
         window_energy_j=win.energy_j,
         power_w=power,
-        cost_of_transport=cost_of_transport(
-            sim.robot.mass_kg, sim.robot.gravity_mps2, speed, power
-        ),
+        cost_of_transport=float(measured.eta),
         gait=win.gait,
         n_impacts=win.n_impacts,
         n_cycles=win.n_cycles,
