@@ -20,21 +20,9 @@ from milligym.physics import (
     robot_names,
     simulate,
 )
+from milligym.registration import register_envs
 
-
-def _register() -> None:
-    from gymnasium.envs.registration import register, registry
-
-    if "MilliGait-v0" not in registry:
-        register(
-            id="MilliGait-v0",
-            entry_point="milligym.envs.milli_gait:MilliGaitEnv",
-            vector_entry_point="milligym.envs.vector:MilliGaitVectorEnv",
-            max_episode_steps=56,
-        )
-
-
-_register()
+register_envs()
 
 __all__ = [
     "GAITS",

@@ -50,9 +50,9 @@ from milligym.physics import gait as gaits
 from milligym.physics import kernels as K
 from milligym.physics.batch import BatchSimulator
 from milligym.physics.families import Parameter
+from milligym.physics.metrics import window_metrics, window_schedule
 from milligym.physics.robot import Robot
-from milligym.physics.simulator import cost_of_transport
-from milligym.physics.sweep import constant_drive_schedule, run_lanes
+from milligym.physics.sweep import run_lanes
 
 QUANTITIES = ("speed_mps", "jump_m", "clearance_m", "hop_fraction", "eta")
 KINDS = ("target", "upper", "lower")
@@ -225,29 +225,20 @@ def evaluate_points(
                 freq.append(f)
                 volt.append(v)
     f_arr = np.array(freq)
-    transient, window = constant_drive_schedule(f_arr, window_s)
+    transient, window = window_schedule(f_arr, window_s)
     sweep = run_lanes(lanes, f_arr, np.array(volt), transient, window, backend=backend)
     stats, failed = sweep.stats, sweep.failed
     n_r, n_p, n_s = len(robots), len(points), len(seeds)
-    s = stats.reshape(n_r, n_p, n_s, K.NSTAT)
-    dur = s[..., K.S_DURATION]
-    speed = s[..., K.S_PROGRESS] / dur
-    jump = s[..., K.S_COM_MAX] - s[..., K.S_COM_MIN]
-    cycles = np.maximum(s[..., K.S_CYCLES], 1.0)
-    clearance = s[..., K.S_CLEAR_SUM] / cycles
-    codes = gaits.classify(np.nan_to_num(stats)).reshape(n_r, n_p, n_s)
-    hop = (codes == gaits.HOP).astype(float)
-    masses = np.array([r.mass_kg for r in robots])[:, None, None]
-    power = s[..., K.S_ENERGY] / dur
-    eta = cost_of_transport(masses, 9.81, speed, power)
+    measured = window_metrics(stats.reshape(n_r, n_p, n_s, K.NSTAT), robots)
+    hop = (measured.gait == gaits.HOP).astype(float)
     bad = failed.reshape(n_r, n_p, n_s)
     out = {}
     for name, values in (
-        ("speed_mps", speed),
-        ("jump_m", jump),
-        ("clearance_m", clearance),
+        ("speed_mps", measured.speed_mps),
+        ("jump_m", measured.jump_m),
+        ("clearance_m", measured.clearance_m),
         ("hop_fraction", hop),
-        ("eta", eta),
+        ("eta", measured.eta),
     ):
         values = np.where(bad, np.nan, values)
         out[name] = values.mean(axis=2)
@@ -431,9 +422,7 @@ def _fit(
         history.append(best_j)
         bar(g + 1, f"best J = {best_j:.4g}")
     best_values = {p.name: p.from_unit(x) for p, x in zip(parameters, best_u)}
-    final_table = evaluate_points(
-        [family(**best_values)], dataset.points, seeds, window_s, backend
-    )
+    final_table = evaluate_points([family(**best_values)], dataset.points, seeds, window_s, backend)
     final_j, best_breakdown = objective(dataset, final_table)
     return FitResult(
         family=family_name,

@@ -21,8 +21,9 @@ from typing import Any
 
 import numpy as np
 
+from milligym._io import atomic_write_json, atomic_write_text
 from milligym._progress import counter_bar
-from milligym.training.io import atomic_write_json, atomic_write_text
+from milligym.physics.metrics import cost_of_transport
 
 HELD_OUT_SEED_BASE = 1_000_000
 METRICS = (
@@ -84,7 +85,7 @@ def _wilson(successes: np.ndarray) -> dict[str, float]:
 class EpisodeChunk:
     """Episodes ``seed_base + start`` .. ``seed_base + start + n - 1`` of one policy.
 
-    ``policy`` is a Policy object, or a name / model path that :func:`agents.make_policy`
+    ``policy`` is a Policy object, or a name / model path that :func:`milligym.agents.make_policy`
     builds where the chunk runs (so a Ray worker loads a saved model itself instead of
     receiving a pickled network). ``trajectory_lane`` is the lane (0..n-1) whose
     trajectory is recorded, or -1.
@@ -110,12 +111,11 @@ def play_chunk(chunk: EpisodeChunk) -> tuple[dict[str, list], dict[str, list]]:
         **{"on_simulation_error": "truncate", **chunk.env_kwargs},
     )
     policy = chunk.policy
-    if isinstance(policy, str | Path):
-        from agents.registry import make_policy
-        from milligym.envs.milli_gait import MilliGaitEnv
-
-        policy = make_policy(str(policy), MilliGaitEnv(**chunk.env_kwargs))
     task = venv.task
+    if isinstance(policy, str | Path):
+        from milligym.agents.registry import make_policy
+
+        policy = make_policy(str(policy), task.config)
     seeds = [chunk.seed_base + chunk.start + k for k in range(n)]
     obs, info = venv.reset(seed=seeds)
     policy.reset(seed=chunk.seed_base + chunk.start, n_envs=n)
@@ -161,13 +161,18 @@ def play_chunk(chunk: EpisodeChunk) -> tuple[dict[str, list], dict[str, list]]:
         for lane in np.flatnonzero(ended):
             dist = float(info["distance_m"][lane])
             energy = float(info["episode_energy_j"][lane])
-            mass = task.lane_robots[lane].mass_kg
+            robot = task.lane_robots[lane]
             result["success"][lane] = float(term[lane])
             result["time_to_goal_s"][lane] = length[lane] * period if term[lane] else np.nan
             result["distance_mm"][lane] = dist * 1e3
             result["energy_mj"][lane] = energy * 1e3
             result["energy_per_m_j"][lane] = energy / dist if dist > 1e-4 else np.nan
-            result["eta"][lane] = mass * 9.81 * dist / (2 * energy) if energy > 0 else np.nan
+            # eq. 21 over the episode: the episode's duration cancels between v and P
+            result["eta"][lane] = (
+                cost_of_transport(robot.mass_kg, robot.gravity_mps2, dist, energy)
+                if energy > 0
+                else np.nan
+            )
             result["return"][lane] = ret[lane]
             failed[lane] = bool(info["simulation_failed"][lane])
         done |= ended
@@ -235,25 +240,22 @@ def evaluate(
 ) -> dict[str, PolicyResult]:
     """Evaluate policies (names, model paths or Policy objects) on the same seeds.
 
-    Names are resolved by :func:`agents.make_policy` (the oracle automatically gets the
+    Names are resolved by :func:`milligym.agents.make_policy` (the oracle automatically gets the
     privileged observation). Returns the per-policy results; with ``out_dir`` also writes
     ``results.csv``, ``results.json`` and the figures (refusing to overwrite earlier
     results unless ``overwrite``). Bad names, unreadable models or invalid kwargs raise
     ``ValueError`` before any episode runs. ``backend``: where the chunks of episodes run
     (:mod:`milligym.backends`; default local; identical results on every backend).
     """
-    import gymnasium as gym
-
-    import milligym  # noqa: F401
-    from agents.registry import make_policy, needs_privileged
+    from milligym.agents.registry import make_policy, needs_privileged
     from milligym.backends import using_backend
-    from milligym.envs.milli_gait import MilliGaitEnv
+    from milligym.envs.task import DEFAULT_HORIZON_STEPS, TaskConfig
 
     env_kwargs = dict(env_kwargs or {})
     if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
         raise ValueError(f"episodes must be a positive integer, got {episodes!r}")
     if max_episode_steps is None:
-        max_episode_steps = gym.spec("MilliGait-v0").max_episode_steps
+        max_episode_steps = DEFAULT_HORIZON_STEPS
     out_path = Path(out_dir) if out_dir is not None else None
     if out_path is not None and (out_path / "results.json").exists() and not overwrite:
         raise ValueError(
@@ -268,8 +270,8 @@ def evaluate(
             item = str(item)
         if isinstance(item, str) and needs_privileged(item):
             kwargs["obs_mode"] = "privileged"
-        probe = MilliGaitEnv(**kwargs)
-        policy = make_policy(item, probe) if isinstance(item, str) else item
+        config = TaskConfig(**kwargs).validated()
+        policy = make_policy(item, config) if isinstance(item, str) else item
         prepared.append((item, policy, kwargs))
     with using_backend(backend) as runner:
         bar = counter_bar(len(prepared) * episodes, "episodes", "ep", progress)

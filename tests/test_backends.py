@@ -136,12 +136,12 @@ def test_gait_map_on_ray_equals_local(cluster):
 def test_killed_worker_chunk_is_recomputed(cluster, tmp_path):
     """The worker running chunk 1 dies (os._exit) the first time; Ray reruns the chunk on
     a fresh worker and the sweep still equals the local one."""
-    from milligym.physics import sweep
+    from milligym.physics import metrics, sweep
 
     base = __import__("milligym").physics.get_robot("biped")
     robots = [base.with_spread(k) for k in range(12)]
     f = np.geomspace(5.0, 250.0, 12)
-    transient, window = sweep.constant_drive_schedule(f, 0.3)
+    transient, window = metrics.window_schedule(f, 0.3)
     marker = str(tmp_path / "killed-once")
 
     def dies_once(chunk):
@@ -216,7 +216,7 @@ def test_evaluate_on_ray_equals_local(cluster):
 def test_policy_objects_over_several_chunks_on_ray_equal_local(cluster):
     """A Policy object (not a name) is pickled to the workers; 5 episodes in 3 chunks,
     the recorded trajectory in the second chunk."""
-    from agents.registry import make_policy
+    from milligym.agents.registry import make_policy
     from milligym.envs.milli_gait import MilliGaitEnv
     from milligym.evaluation import run_policy
 
@@ -244,8 +244,17 @@ def test_clis_take_the_ray_backend(cluster, tmp_path, capsys):
     finally:
         sys.path.remove(str(ROOT))
     code = evaluate_script.main(
-        ["--policies", "hop", "--episodes", "2", "--out", str(tmp_path / "ev"), "--backend",
-         "ray", "--no-progress"]
+        [
+            "--policies",
+            "hop",
+            "--episodes",
+            "2",
+            "--out",
+            str(tmp_path / "ev"),
+            "--backend",
+            "ray",
+            "--no-progress",
+        ]
     )
     assert code == 0
     assert (tmp_path / "ev" / "results.json").is_file()

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from milligym.training import io
+from milligym import _io as io
 
 ROOT = Path(__file__).resolve().parents[1]
 

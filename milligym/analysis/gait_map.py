@@ -34,10 +34,10 @@ from milligym._progress import counter_bar
 from milligym.backends import add_backend_arguments, backend_from_args
 from milligym.physics import gait as gaits
 from milligym.physics import kernels as K
+from milligym.physics.metrics import cost_of_transport, window_metrics, window_schedule
 from milligym.physics.presets import get_robot, robot_names
 from milligym.physics.robot import Robot
-from milligym.physics.simulator import cost_of_transport
-from milligym.physics.sweep import DEFAULT_CHUNK, constant_drive_schedule, run_lanes
+from milligym.physics.sweep import DEFAULT_CHUNK, run_lanes
 
 DATA_DIR = Path(__file__).resolve().parents[1] / "data"
 #: share of realisations that must hop for a cell to count as regular hopping
@@ -236,7 +236,7 @@ def gait_map(
     ]
     f = np.array([freqs[jf] for _, jf, _ in cells])
     v = np.array([volts[iv] for iv, _, _ in cells])
-    transient, window = constant_drive_schedule(f, window_s)
+    transient, window = window_schedule(f, window_s)
     bar = counter_bar(len(cells), "gait map", "cell-seed", progress, plain_every=2048)
     sweep = run_lanes(
         [realisations[s] for _, _, s in cells],
@@ -252,15 +252,13 @@ def gait_map(
     stats = sweep.stats
     n_v, n_f = volts.size, freqs.size
     s = stats.reshape(n_v, n_f, seeds, K.NSTAT)
-    dur = s[..., K.S_DURATION]
-    speed = s[..., K.S_PROGRESS] / dur
-    power = s[..., K.S_ENERGY] / dur
-    jump = s[..., K.S_COM_MAX] - s[..., K.S_COM_MIN]
-    clearance = s[..., K.S_CLEAR_SUM] / np.maximum(s[..., K.S_CYCLES], 1.0)
+    measured = window_metrics(s)
+    speed, power = measured.speed_mps, measured.power_w
+    jump, clearance = measured.jump_m, measured.clearance_m
     failed = sweep.failed.reshape(n_v, n_f, seeds)
-    # failed lanes (NaN) count in no mean, share or gait vote; their cells stay out of
-    # both regimes (see GaitMap.regime_masks)
-    codes = np.where(failed, -1, gaits.classify(np.nan_to_num(stats)).reshape(n_v, n_f, seeds))
+    # failed lanes (NaN) count in no mean, share or gait vote (gait code -1); their cells
+    # stay out of both regimes (see GaitMap.regime_masks)
+    codes = np.where(failed, -1, measured.gait)
     dominant = np.zeros((n_v, n_f), dtype=np.int64)
     for code in range(len(gaits.GAITS)):
         count = np.sum(codes == code, axis=2)
@@ -360,6 +358,36 @@ def load_optimal(robot_name: str) -> dict | None:
     if not path.is_file():
         return None
     return json.loads(path.read_text())
+
+
+def optimal_excitations(robot_name: str, robot=None) -> dict[str, tuple[float, float]]:
+    """Optimal running and hopping (frequency Hz, voltage V) from the robot's gait map.
+
+    Shipped presets read ``milligym/data/gaitmap_<robot>.json`` (written by
+    ``python -m milligym.analysis.gait_map --package-data``); other robots get a coarse
+    map computed on the spot (24 x 10 cells x 4 seeds, a few seconds).
+    """
+    summary = load_optimal(robot_name)
+    if summary is None:
+        result = gait_map(
+            robot or robot_name,
+            np.geomspace(1.0, 400.0, 24),
+            None if robot is None else np.linspace(10.0, robot.max_voltage_v, 10),
+            seeds=4,
+            progress=False,
+        )
+        summary = result.summary()
+    out = {}
+    for key in ("running", "hopping"):
+        best = summary.get(f"optimal_{key}")
+        if best is not None:
+            out[key] = (float(best["frequency_hz"]), float(best["voltage_v"]))
+    if "hopping" not in out:
+        raise ValueError(f"robot {robot_name!r} has no hopping regime in its gait map")
+    if "running" not in out:
+        # no fast resonant gait (e.g. table2): 'running' is the fastest non-hop cell
+        out["running"] = (200.0, 100.0)
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -7,8 +7,6 @@ from typing import Any
 import numpy as np
 from PIL import Image, ImageDraw
 
-from milligym.physics import kernels as K
-
 WIDTH, HEIGHT = 640, 240
 PX_PER_MM = 14.0  # same scale on both axes
 GROUND_ROW = 190  # pixel row of z = 0
@@ -34,17 +32,15 @@ class Renderer:
         self._figure = None
 
     def draw(self, task, lane: int, info: dict[str, Any]) -> np.ndarray:
-        x = task.sim.x[lane]
+        sim = task.sim
         robot = task.lane_robots[lane]
-        n = len(robot.modes)
-        ey = task.sim._tables.modes[lane, K.M_EY, :n]
-        ez = task.sim._tables.modes[lane, K.M_EZ, :n]
-        q = x[K.X_Q : K.X_Q + n]
         y0 = task.start_y[lane]
-        com_y = (x[K.X_Y] - y0) * 1e3
-        com_z = x[K.X_Z] * 1e3
-        foot_y = (x[K.X_Y] - float(ey @ q) - y0) * 1e3
-        foot_z = (x[K.X_Z] - float(ez @ q)) * 1e3
+        com_y_m, com_z_m = sim.com_position_m()[lane]
+        com_y = (com_y_m - y0) * 1e3
+        com_z = com_z_m * 1e3
+        foot_y_m, foot_z_m = sim.foot_position_m(lane)
+        foot_y = (foot_y_m - y0) * 1e3
+        foot_z = foot_z_m * 1e3
         view_left = com_y - 0.35 * self.width / PX_PER_MM
 
         def px(y_mm: float, z_mm: float) -> tuple[float, float]:
@@ -52,16 +48,13 @@ class Renderer:
 
         image = Image.new("RGB", (self.width, self.height), COLOURS["sky"])
         draw = ImageDraw.Draw(image)
-        ground = task.sim._ground
-        n_seg = int(ground.layout[lane, K.GL_NSEG])
-        starts = ground.profile[lane, K.G_START, :n_seg]
-        heights = ground.profile[lane, K.G_HEIGHT, :n_seg]
-        surf_names = [s.name for s in task.sim.terrains[lane].surfaces]
+        terrain = sim.terrains[lane]
+        n_seg = len(terrain.height_m)
         for k in range(n_seg):
-            a = -1e3 if k == 0 else (starts[k] - y0) * 1e3
-            b = 1e3 if k + 1 >= n_seg else (starts[k + 1] - y0) * 1e3
-            h = heights[k] * 1e3
-            surf = surf_names[int(ground.layout[lane, K.GL_SURF + k])]
+            a = -1e3 if k == 0 else (terrain.start_m[k - 1] - y0) * 1e3
+            b = 1e3 if k + 1 >= n_seg else (terrain.start_m[k] - y0) * 1e3
+            h = terrain.height_m[k] * 1e3
+            surf = terrain.surfaces[terrain.surface_index[k]].name
             colour = COLOURS["metal"] if surf == "metal" else COLOURS["ground"]
             if h > 0.3:
                 colour = COLOURS["obstacle"]
@@ -87,7 +80,7 @@ class Renderer:
             draw.line([hip, foot], fill=COLOURS["leg"], width=3)
             draw.ellipse([foot[0] - 3, foot[1] - 3, foot[0] + 3, foot[1] + 3], fill=COLOURS["foot"])
         hud = (
-            f"t {x[K.X_T]:5.2f} s   f {info.get('frequency_hz', 0.0):6.1f} Hz   "
+            f"t {sim.time_s()[lane]:5.2f} s   f {info.get('frequency_hz', 0.0):6.1f} Hz   "
             f"V {info.get('voltage_v', 0.0):5.1f} V   gait {info.get('gait', '-')}\n"
             f"progress {com_y:6.1f} / {task.courses[lane].goal_m * 1e3:.0f} mm   "
             f"energy {task.energy_total[lane] * 1e3:7.2f} mJ   course {task.courses[lane].name}"

@@ -32,7 +32,8 @@ class MilliGaitSB3VecEnv(VecEnv):
 
     Args:
         num_envs: lanes stepped together by one kernel call (in parallel threads).
-        max_episode_steps: time limit in control periods (default 24 = 12 s).
+        max_episode_steps: time limit in control periods (default
+            ``DEFAULT_HORIZON_STEPS``, v0's 56 periods = 28 s).
         seed: base seed; lane i uses seed + i (episodes then continue each lane's
             generator, as a single env's resets without a seed do).
         reseed_on_reset: reseed every lane at each :meth:`reset` (so that repeated
@@ -85,10 +86,7 @@ class MilliGaitSB3VecEnv(VecEnv):
 
     def step_wait(self):
         out = self.task.step(self._actions, self._rngs)
-        terminated = out["terminated"]
-        truncated = ((self.task.steps >= self.max_episode_steps) | out["simulation_failed"]) & (
-            ~terminated
-        )
+        terminated, truncated = self.task.episode_end(out, self.max_episode_steps)
         dones = terminated | truncated
         rewards = out["reward"].astype(np.float32)
         self._returns += out["reward"]
@@ -144,4 +142,3 @@ class MilliGaitSB3VecEnv(VecEnv):
         if isinstance(indices, int):
             return [indices]
         return list(indices)
-

@@ -8,25 +8,25 @@ one call of the batched kernel, so a lane gives the same numbers in every flavou
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from milligym import _validation as check
+from milligym.envs.actions import ACTION_MODES, ActionMap
 from milligym.envs.course import Course, RandomCourseSpec, get_course, random_course
 from milligym.physics import gait as gaits
 from milligym.physics import kernels as K
 from milligym.physics.batch import BatchSimulator
+from milligym.physics.metrics import cost_of_transport
 from milligym.physics.presets import get_robot
 from milligym.physics.robot import Robot
-from milligym.physics.simulator import cost_of_transport
 from milligym.physics.tables import internal_dim
+from milligym.registration import EPISODE_STEPS
 
-ACTION_MODES = ("normalized", "physical")
 ERROR_MODES = ("raise", "truncate")
 OBS_MODES = ("blind", "privileged")
-DEFAULT_HORIZON_STEPS = 56
+DEFAULT_HORIZON_STEPS = EPISODE_STEPS["MilliGait-v0"]
 
 PRIVILEGED_FEATURES = (
     (
@@ -157,6 +157,7 @@ class GaitTask:
         self.config = config.validated()
         self.n_lanes = check.integer("num_envs", n_lanes, 1, 1_000_000)
         cfg = self.config
+        self.actions = ActionMap.of(cfg)
         self.robot: Robot = cfg.robot
         self.fixed_course = get_course(cfg.course)
         probe_rng = np.random.default_rng(0)
@@ -207,37 +208,17 @@ class GaitTask:
         return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
 
     def action_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        cfg = self.config
-        if cfg.action_mode == "physical":
-            return (
-                np.array([cfg.frequency_range_hz[0], cfg.voltage_range_v[0]], np.float32),
-                np.array([cfg.frequency_range_hz[1], cfg.voltage_range_v[1]], np.float32),
-            )
-        return np.full(2, -1.0, np.float32), np.full(2, 1.0, np.float32)
+        return self.actions.bounds()
 
     # ------------------------------------------------------------------ actions
     def to_physical(self, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Map normalised actions in [-1, 1]^2 to (frequency Hz, voltage V).
-
-        Frequency is log-scaled: f = f_lo (f_hi / f_lo)^((a0 + 1) / 2); voltage is linear:
-        V = V_lo + (a1 + 1) / 2 (V_hi - V_lo).
-        """
-        cfg = self.config
-        a = np.asarray(action, dtype=float)
-        f_lo, f_hi = cfg.frequency_range_hz
-        v_lo, v_hi = cfg.voltage_range_v
-        freq = f_lo * (f_hi / f_lo) ** ((a[..., 0] + 1.0) / 2.0)
-        volt = v_lo + (a[..., 1] + 1.0) / 2.0 * (v_hi - v_lo)
-        return freq, volt
+        """Normalised actions in [-1, 1]^2 -> (frequency Hz, voltage V); see
+        :class:`~milligym.envs.actions.ActionMap`."""
+        return self.actions.to_physical(action)
 
     def to_normalized(self, frequency_hz, voltage_v) -> np.ndarray:
         """Inverse of :meth:`to_physical`."""
-        cfg = self.config
-        f_lo, f_hi = cfg.frequency_range_hz
-        v_lo, v_hi = cfg.voltage_range_v
-        a0 = 2.0 * np.log(np.asarray(frequency_hz) / f_lo) / math.log(f_hi / f_lo) - 1.0
-        a1 = 2.0 * (np.asarray(voltage_v) - v_lo) / (v_hi - v_lo) - 1.0
-        return np.stack([a0, a1], axis=-1)
+        return self.actions.to_normalized(frequency_hz, voltage_v)
 
     def check_actions(self, actions: object) -> tuple[np.ndarray, np.ndarray]:
         """(clipped physical-unit-free actions (N, 2), clipped mask); raises on bad input."""
@@ -285,7 +266,7 @@ class GaitTask:
         )
         self.steps[idx] = 0
         self.energy_total[idx] = 0.0
-        self.start_y[idx] = self.sim.x[idx, K.X_Y]
+        self.start_y[idx] = self.sim.com_position_m()[idx, 0]
         self.goal_y[idx] = [self.start_y[i] + self.courses[i].goal_m for i in idx]
         self.last_obs[idx] = self._observe(idx, np.zeros((len(idx), K.NSTAT)), rngs)
 
@@ -342,9 +323,10 @@ class GaitTask:
         self.last_obs[:] = obs
         reward_progress = cfg.progress_weight * progress * 1e3
         reward_energy = -cfg.energy_weight * energy * 1e3
-        y = self.sim.x[:, K.X_Y]
+        y = self.sim.com_position_m()[:, 0]
         terminated = (y >= self.goal_y) & act
         masses = np.array([r.mass_kg for r in self.lane_robots])
+        gravity = np.array([r.gravity_mps2 for r in self.lane_robots])
         codes = gaits.classify(stats)
         return {
             "obs": obs,
@@ -355,7 +337,7 @@ class GaitTask:
             "progress_m": progress,
             "energy_j": energy,
             "cost_of_transport": cost_of_transport(
-                masses, 9.81, progress / self._period, energy / self._period
+                masses, gravity, progress / self._period, energy / self._period
             ),
             "gait": np.array([gaits.GAITS[c] for c in codes], dtype=object),
             "frequency_hz": freq,
@@ -368,6 +350,28 @@ class GaitTask:
             "simulation_failed": failed.copy(),
             "simulation_error": errors if errors is not None else np.full(self.n_lanes, "", object),
         }
+
+    def episode_end(
+        self,
+        out: dict[str, np.ndarray],
+        max_episode_steps: int | None,
+        active: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(terminated, truncated) per lane after :meth:`step` returned ``out``.
+
+        Terminated: the goal was reached. Truncated (only if not terminated): the time
+        limit of ``max_episode_steps`` periods (``None``: no limit) was reached, or the
+        lane's simulation failed (``on_simulation_error="truncate"``). Lanes outside
+        ``active`` (not stepped) end neither way.
+        """
+        terminated = out["terminated"].copy()
+        truncated = out["simulation_failed"].copy()
+        if max_episode_steps is not None:
+            truncated |= self.steps >= max_episode_steps
+        truncated &= ~terminated
+        if active is not None:
+            truncated &= np.asarray(active, dtype=bool)
+        return terminated, truncated
 
     def _observe(
         self, lanes: np.ndarray, stats: np.ndarray, rngs: list[np.random.Generator]
@@ -406,18 +410,14 @@ class GaitTask:
 
     def _privileged(self, lanes: np.ndarray) -> np.ndarray:
         rows = []
-        x, ix = self.sim.x, self.sim.ix
+        com_y = self.sim.com_position_m()[:, 0]
         for lane in lanes:
-            n = len(self.lane_robots[lane].modes)
-            ey = self.sim._tables.modes[lane, K.M_EY, :n]
-            foot_y = x[lane, K.X_Y] - float(ey @ x[lane, K.X_Q : K.X_Q + n])
+            foot_y, _ = self.sim.foot_position_m(lane)
             rel = foot_y - self.start_y[lane]
             obstacle = self.courses[lane].next_obstacle(rel)
             dist = 200.0 if obstacle is None else min(200.0, (obstacle.position_m - rel) * 1e3)
             height = 0.0 if obstacle is None else obstacle.height_m * 1e3
-            seg = int(ix[lane, K.I_SEG])
-            surf = int(self.sim._ground.layout[lane, K.GL_SURF + seg])
-            cor = self.sim._tables.surfaces[lane, K.SF_COR, surf]
-            mu = min(self.sim._tables.surfaces[lane, K.SF_MU, surf], 5.0)
-            rows.append([dist, height, cor, mu, (self.goal_y[lane] - x[lane, K.X_Y]) * 1e3])
+            surface = self.sim.surface_under_foot(lane)
+            mu = min(surface.friction, 5.0)
+            rows.append([dist, height, surface.cor, mu, (self.goal_y[lane] - com_y[lane]) * 1e3])
         return np.array(rows)

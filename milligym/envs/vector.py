@@ -36,7 +36,8 @@ class MilliGaitVectorEnv(VectorEnv):
     """``num_envs`` lanes of :class:`~milligym.envs.MilliGaitEnv` in one batched kernel.
 
     Accepts every keyword argument of the single env, plus ``num_envs`` and
-    ``max_episode_steps`` (the time limit; default 24 periods). ``infos`` are
+    ``max_episode_steps`` (the time limit in control periods; default
+    ``DEFAULT_HORIZON_STEPS``, v0's 56). ``infos`` are
     dict-of-arrays with ``_key`` masks, as Gymnasium vector envs return them.
     """
 
@@ -107,11 +108,7 @@ class MilliGaitVectorEnv(VectorEnv):
     def step(self, actions):
         resetting = self._autoreset.copy()
         out = self.task.step(np.asarray(actions), self._rngs, active=~resetting)
-        terminated = out["terminated"].copy()
-        truncated = np.zeros(self.num_envs, dtype=bool)
-        if self.max_episode_steps is not None:
-            truncated = (self.task.steps >= self.max_episode_steps) & ~terminated & ~resetting
-        truncated |= out["simulation_failed"] & ~resetting
+        terminated, truncated = self.task.episode_end(out, self.max_episode_steps, ~resetting)
         rewards = np.where(resetting, 0.0, out["reward"])
         if np.any(resetting):
             lanes = np.flatnonzero(resetting)

@@ -28,7 +28,7 @@ from milligym.physics.tables import (
     ground_arrays,
     internal_dim,
 )
-from milligym.physics.terrain import Terrain
+from milligym.physics.terrain import Surface, Terrain
 
 INTEGRATORS = ("exact", "rk4")
 MAX_FREQUENCY_HZ = 1e5
@@ -246,6 +246,29 @@ class BatchSimulator:
         ix[lane, K.I_SLIP] = 1
         ix[lane, K.I_SEG] = k_seg
         self._foot_y[lane] = foot_y_m
+
+    # ------------------------------------------------------------------ read-outs
+    def com_position_m(self) -> np.ndarray:
+        """(y, z) of every lane's centre of mass, ``(N, 2)`` (m; a copy)."""
+        return self.x[:, [K.X_Y, K.X_Z]].copy()
+
+    def time_s(self) -> np.ndarray:
+        """Simulated time of every lane (s; a copy)."""
+        return self.x[:, K.X_T].copy()
+
+    def foot_position_m(self, lane: int) -> tuple[float, float]:
+        """(y, z) of lane ``lane``'s foot (m): the CoM minus the leg's modal displacement."""
+        n = int(self._tables.counts[lane, K.C_NMODES])
+        x = self.x[lane]
+        q = x[K.X_Q : K.X_Q + n]
+        ey = self._tables.modes[lane, K.M_EY, :n]
+        ez = self._tables.modes[lane, K.M_EZ, :n]
+        return float(x[K.X_Y] - float(ey @ q)), float(x[K.X_Z] - float(ez @ q))
+
+    def surface_under_foot(self, lane: int) -> Surface:
+        """The :class:`Surface` of the terrain segment lane ``lane``'s foot is over."""
+        terrain = self.terrains[lane]
+        return terrain.surfaces[terrain.surface_index[int(self.ix[lane, K.I_SEG])]]
 
     def validate_drive(
         self, frequency_hz: np.ndarray, voltage_v: np.ndarray, duration_s: np.ndarray

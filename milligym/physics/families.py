@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from milligym.physics.presets import table2
+from milligym.physics.paper import table2
 from milligym.physics.robot import LegMode, Robot
 from milligym.physics.terrain import Surface
 

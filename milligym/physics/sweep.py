@@ -171,15 +171,3 @@ def run_lanes(
         errors=dict(sorted(errors.items())),
         chunk_seconds=[res.seconds for res in results],
     )
-
-
-def constant_drive_schedule(
-    frequency_hz: np.ndarray, window_s: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """(transient, window) per lane: max(2 periods, 0.2 s) discarded, then ``window_s``
-    rounded to whole periods (at least one) measured — the gait map's and calibration's
-    convention (s)."""
-    f = np.asarray(frequency_hz, dtype=float)
-    transient = np.maximum(2.0, np.ceil(0.2 * f - 1e-9)) / f
-    window = np.maximum(1.0, np.floor(window_s * f + 1e-9)) / f
-    return transient, window

@@ -19,9 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
+from milligym._cli import parse_key_values
+from milligym._io import atomic_write_json, save_model_atomic, stats_path
 from milligym._version import __version__
-from milligym.training.args import ALGOS, Args, parse_key_values
-from milligym.training.io import atomic_write_json, save_model_atomic, stats_path
+from milligym.training.args import ALGOS, Args
 
 HYPERPARAM_DIR = Path(__file__).with_name("hyperparams")
 TRAIN_SEED_STRIDE = 100_000  # training lanes use seeds seed * stride + lane + episode draws
@@ -63,11 +64,12 @@ def make_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict, *, reseed: b
 
     if is_milligait(env_id):
         from milligym.envs.sb3 import MilliGaitSB3VecEnv
+        from milligym.envs.task import DEFAULT_HORIZON_STEPS
 
         spec = gym.spec(env_id)
         # a rare simulator failure truncates that lane's episode instead of ending the run
         kwargs = {"on_simulation_error": "truncate", **spec.kwargs, **env_kwargs}
-        steps = kwargs.pop("max_episode_steps", spec.max_episode_steps or 40)
+        steps = kwargs.pop("max_episode_steps", spec.max_episode_steps or DEFAULT_HORIZON_STEPS)
         return MilliGaitSB3VecEnv(
             num_envs=n_envs, max_episode_steps=steps, seed=seed, reseed_on_reset=reseed, **kwargs
         )
@@ -340,13 +342,11 @@ def initial_action(venv, which: str):
     task = getattr(inner, "task", None)
     if task is None or which == "none":
         return None
-    from agents.base import optimal_excitations
+    from milligym.analysis.gait_map import optimal_excitations
 
     best = optimal_excitations(task.config.robot.name, task.config.robot)
     f, v = best["running" if which == "run" else "hopping"]
-    if task.config.action_mode == "physical":
-        return np.array([f, v], dtype=np.float32)
-    return task.to_normalized(f, v).astype(np.float32)
+    return task.actions.encode(f, v)
 
 
 def initialise_policy_mean(model, venv, which: str) -> None:

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import milligym  # noqa: F401
-from agents import FixedGait, NaiveSwitcher, OracleSwitcher, RandomPolicy, make_policy
+from milligym.agents import FixedGait, NaiveSwitcher, OracleSwitcher, RandomPolicy, make_policy
 from milligym.analysis.gait_map import gait_map
 
 

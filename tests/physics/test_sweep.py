@@ -7,7 +7,7 @@ import pytest
 
 from milligym.backends import LocalBackend
 from milligym.physics import kernels as K
-from milligym.physics import sweep
+from milligym.physics import metrics, sweep
 from milligym.physics.batch import BatchSimulator, SimulationError
 from milligym.physics.presets import get_robot
 
@@ -17,7 +17,7 @@ def _lanes(n=24):
     robots = [base.with_spread(k % 5) for k in range(n)]
     f = np.geomspace(3.0, 320.0, n)
     v = np.linspace(40.0, 180.0, n)
-    transient, window = sweep.constant_drive_schedule(f, 0.3)
+    transient, window = metrics.window_schedule(f, 0.3)
     return robots, f, v, transient, window
 
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from agents.base import FixedGait, Policy, RandomPolicy
-from agents.naive import NaiveSwitcher
-from agents.oracle import OracleSwitcher
-from agents.sb3_policy import SB3Policy
+from milligym.agents.base import FixedGait, Policy, RandomPolicy
+from milligym.agents.naive import NaiveSwitcher
+from milligym.agents.oracle import OracleSwitcher
+from milligym.agents.sb3_policy import SB3Policy
 
 POLICY_NAMES = ("naive", "run", "hop", "random", "oracle")
 

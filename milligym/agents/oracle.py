@@ -6,7 +6,8 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import Policy, optimal_excitations, task_config
+from milligym.agents.base import Policy
+from milligym.analysis.gait_map import optimal_excitations
 
 
 class OracleSwitcher(Policy):
@@ -32,7 +33,7 @@ class OracleSwitcher(Policy):
         min_height_mm: float = 0.15,
     ) -> None:
         super().__init__(env)
-        cfg = task_config(env)
+        cfg = self.config
         best = optimal_excitations(cfg.robot.name, cfg.robot)
         self._run_action = self.action_for(*(run or best["running"]))
         self._hop_action = self.action_for(*(hop or best["hopping"]))

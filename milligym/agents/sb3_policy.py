@@ -10,8 +10,9 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import Policy
-from milligym.training.io import stats_path
+from milligym._io import stats_path
+from milligym.agents.base import Policy
+from milligym.envs.actions import grid_to_action
 
 ALGORITHMS = ("ppo", "sac", "td3", "a2c", "recurrentppo")
 
@@ -130,6 +131,4 @@ class SB3Policy(Policy):
     def _to_env(self, action):
         if self._grid is None:
             return action
-        from milligym.training.grid import grid_to_action
-
         return grid_to_action(self.config, self._grid, action)

@@ -6,7 +6,8 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import Policy, optimal_excitations, task_config
+from milligym.agents.base import Policy
+from milligym.analysis.gait_map import optimal_excitations
 
 
 class NaiveSwitcher(Policy):
@@ -18,7 +19,8 @@ class NaiveSwitcher(Policy):
     period of several seconds").
 
     Args:
-        env: the env it will drive (for the action mapping and the robot's gait map).
+        env: the task it will drive: a TaskConfig or a MilliGait env (for the action
+            mapping and the robot's gait map).
         run, hop: (frequency Hz, voltage V); defaults: the gait map's eta-optimal running
             and hopping excitations.
         window_s: W, the period over which progress is judged (default 2 s).
@@ -41,7 +43,7 @@ class NaiveSwitcher(Policy):
         run_speed_mps: float | None = None,
     ) -> None:
         super().__init__(env)
-        cfg = task_config(env)
+        cfg = self.config
         best = optimal_excitations(cfg.robot.name, cfg.robot)
         self.run = run or best["running"]
         self.hop = hop or best["hopping"]
