@@ -174,9 +174,9 @@ def timed_run(batch: BatchSimulator, f: float, v: float, pre_s: float, dur_s: fl
     """Reset, advance ``pre_s`` untimed, then time ``dur_s``; returns (cpu s, stats row)."""
     batch.reset()
     if pre_s > 0:
-        batch.advance(f, v, pre_s, validate=False)
+        batch.advance(f, v, pre_s, check_inputs=False)
     t0 = time.thread_time()
-    stats = batch.advance(f, v, dur_s, validate=False)
+    stats = batch.advance(f, v, dur_s, check_inputs=False)
     dt = time.thread_time() - t0
     return dt, stats[0].copy()
 
@@ -186,11 +186,11 @@ def window_metrics(batch: BatchSimulator, f: float, v: float, dur_s: float):
     transient, win = averaging_window(f, dur_s)
     batch.reset()
     t0 = time.thread_time()
-    batch.advance(f, v, transient, validate=False)
-    row = batch.advance(f, v, win, validate=False)[0].copy()
+    batch.advance(f, v, transient, check_inputs=False)
+    row = batch.advance(f, v, win, check_inputs=False)[0].copy()
     rest = dur_s - transient - win
     if rest > 1e-12:
-        batch.advance(f, v, rest, validate=False)
+        batch.advance(f, v, rest, check_inputs=False)
     dt = time.thread_time() - t0
     jump = row[K.S_COM_MAX] - row[K.S_COM_MIN]
     speed = row[K.S_PROGRESS] / win
@@ -379,10 +379,10 @@ def bench_api(rep: Report, cfg: dict, results: dict) -> None:
 
         def kernel(b=b, f=f, v=v):
             b.reset()
-            b.advance(f, v, 1.0, validate=False)
+            b.advance(f, v, 1.0, check_inputs=False)
             t0 = time.thread_time()
             for _ in range(calls):
-                b.advance(f, v, 0.5, validate=False)
+                b.advance(f, v, 0.5, check_inputs=False)
             return (time.thread_time() - t0) / calls
 
         def fixed(sim=sim, f=f, v=v):
@@ -395,7 +395,7 @@ def bench_api(rep: Report, cfg: dict, results: dict) -> None:
             # the numba dispatch alone, bypassing BatchSimulator.advance's Python code
             # (private attributes: a benchmark-only shortcut)
             b.reset()
-            b.advance(f, v, 1.0, validate=False)
+            b.advance(f, v, 1.0, check_inputs=False)
             args = (
                 b._tables,
                 b._ground,
@@ -437,7 +437,7 @@ def bench_api(rep: Report, cfg: dict, results: dict) -> None:
         rep.add(
             sec,
             f"kernel_{f:g}",
-            f"{tag}: kernel only (BatchSimulator, validate=False)",
+            f"{tag}: kernel only (BatchSimulator, check_inputs=False)",
             t_ker,
             "us",
             "{:.1f}",
@@ -491,7 +491,7 @@ def bench_api(rep: Report, cfg: dict, results: dict) -> None:
 
     t_stats = per_call(lambda: period_stats(row))
     t_gait = per_call(lambda: gait.classify(row))
-    t_batch = per_call(lambda: b.advance(2.0, 160.0, 1e-7, validate=False))
+    t_batch = per_call(lambda: b.advance(2.0, 160.0, 1e-7, check_inputs=False))
     rep.add(
         sec,
         "fixed_period_stats",
@@ -539,9 +539,9 @@ def bench_batch(rep: Report, cfg: dict, results: dict) -> None:
         CPU time (all threads).
         """
         batch.reset()
-        batch.advance(f, v, pre, validate=False)
+        batch.advance(f, v, pre, check_inputs=False)
         t0, c0, th0 = time.perf_counter(), time.process_time(), time.thread_time()
-        batch.advance(f, v, period, validate=False)
+        batch.advance(f, v, period, check_inputs=False)
         wall = time.perf_counter() - t0
         used = wall if (batch.parallel and batch.n_lanes > 1) else time.thread_time() - th0
         return used, wall, time.process_time() - c0

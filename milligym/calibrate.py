@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from milligym import _validation as check
+from milligym import _checks as check
 from milligym.backends import add_backend_arguments, backend_from_args
 from milligym.physics import gait as gaits
 from milligym.physics import kernels as K

@@ -270,7 +270,7 @@ def evaluate(
             item = str(item)
         if isinstance(item, str) and needs_privileged(item):
             kwargs["obs_mode"] = "privileged"
-        config = TaskConfig(**kwargs).validated()
+        config = TaskConfig(**kwargs).resolved()
         policy = make_policy(item, config) if isinstance(item, str) else item
         prepared.append((item, policy, kwargs))
     with using_backend(backend) as runner:

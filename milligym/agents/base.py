@@ -20,7 +20,7 @@ def task_config(source: Any) -> TaskConfig:
     """The resolved :class:`TaskConfig` of ``source``: a TaskConfig, a GaitTask, or any
     MilliGait env flavour (wrapped or not)."""
     if isinstance(source, TaskConfig):
-        return source.validated()
+        return source.resolved()
     if isinstance(source, GaitTask):
         return source.config
     for candidate in (source, getattr(source, "unwrapped", None)):

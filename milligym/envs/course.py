@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from milligym import _validation as check
+from milligym import _checks as check
 from milligym.physics.terrain import Surface, Terrain
 
 WOOD = Surface(cor=0.588, friction=0.27, name="wood")

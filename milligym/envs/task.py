@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from milligym import _validation as check
+from milligym import _checks as check
 from milligym.envs.actions import ACTION_MODES, ActionMap
 from milligym.envs.course import Course, RandomCourseSpec, get_course, random_course
 from milligym.physics import gait as gaits
@@ -61,7 +61,7 @@ class TaskConfig:
     random_course_spec: RandomCourseSpec | None = None
     on_simulation_error: str = "raise"
 
-    def validated(self) -> TaskConfig:
+    def resolved(self) -> TaskConfig:
         robot = get_robot(self.robot)
         if self.course != "random":
             get_course(self.course)
@@ -154,7 +154,7 @@ class GaitTask:
     """N lanes of the gait-switching task (see module docstring)."""
 
     def __init__(self, n_lanes: int, config: TaskConfig, parallel: bool = True) -> None:
-        self.config = config.validated()
+        self.config = config.resolved()
         self.n_lanes = check.integer("num_envs", n_lanes, 1, 1_000_000)
         cfg = self.config
         self.actions = ActionMap.of(cfg)
@@ -292,7 +292,7 @@ class GaitTask:
             normalized = clipped
         strict = cfg.on_simulation_error == "raise"
         stats = self.sim.advance(
-            freq, volt, np.where(act, self._period, 0.0), validate=False, check=strict
+            freq, volt, np.where(act, self._period, 0.0), check_inputs=False, check=strict
         )
         failed = self.sim.status != K.OK
         errors = (

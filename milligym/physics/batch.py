@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from milligym import _validation as check
+from milligym import _checks as check
 from milligym.physics import kernels as K
 from milligym.physics.presets import get_robot
 from milligym.physics.robot import Robot
@@ -57,7 +57,7 @@ class SimulationError(RuntimeError):
         return (type(self), (self.message, self.state))
 
 
-def validate_drive(
+def check_drive(
     robots: Sequence[Robot],
     frequency_hz: np.ndarray,
     voltage_v: np.ndarray,
@@ -270,11 +270,11 @@ class BatchSimulator:
         terrain = self.terrains[lane]
         return terrain.surfaces[terrain.surface_index[int(self.ix[lane, K.I_SEG])]]
 
-    def validate_drive(
+    def check_drive(
         self, frequency_hz: np.ndarray, voltage_v: np.ndarray, duration_s: np.ndarray
     ) -> None:
         """Raise ``ValueError`` naming the first bad lane value."""
-        validate_drive(self.robots, frequency_hz, voltage_v, duration_s)
+        check_drive(self.robots, frequency_hz, voltage_v, duration_s)
 
     def advance(
         self,
@@ -282,7 +282,7 @@ class BatchSimulator:
         voltage_v,
         duration_s,
         *,
-        validate: bool = True,
+        check_inputs: bool = True,
         record: np.ndarray | None = None,
         record_dt_s: float = 0.0,
         record_t0_s: float = 0.0,
@@ -295,7 +295,9 @@ class BatchSimulator:
         ``frequency_hz`` (Hz), ``voltage_v`` (V) and ``duration_s`` (s) are scalars or
         per-lane arrays. ``record``, ``cycles`` and ``events`` are optional lane-0 output
         buffers (dense samples every ``record_dt_s`` from ``record_t0_s``, per-cycle
-        records, event log). Raises :class:`SimulationError` if any lane fails, unless
+        records, event log). ``check_inputs=False`` skips the drive checks
+        (:func:`check_drive`) for callers that have done them. Raises
+        :class:`SimulationError` if any lane fails, unless
         ``check=False``: then ``status`` (``kernels.OK`` or an error code per lane) tells
         which lanes failed; the others advanced normally.
         """
@@ -303,8 +305,8 @@ class BatchSimulator:
         f = np.broadcast_to(np.asarray(frequency_hz, dtype=float), (n,)).copy()
         v = np.broadcast_to(np.asarray(voltage_v, dtype=float), (n,)).copy()
         dt = np.broadcast_to(np.asarray(duration_s, dtype=float), (n,)).copy()
-        if validate:
-            self.validate_drive(f, v, dt)
+        if check_inputs:
+            self.check_drive(f, v, dt)
         opts = self._opts
         opts[K.O_REC_DT] = record_dt_s
         opts[K.O_REC_T0] = record_t0_s

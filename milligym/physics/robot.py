@@ -19,7 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from milligym import _validation as check
+from milligym import _checks as check
 from milligym.physics.terrain import Surface
 
 GRAVITY_MPS2 = 9.81
@@ -324,7 +324,7 @@ class Robot:
         return 0.5 * c * v_to**2
 
     def replace(self, **changes: object) -> Robot:
-        """A copy with some fields changed (validated again)."""
+        """A copy with some fields changed (checked again)."""
         return dataclasses.replace(self, **changes)
 
     def with_spread(

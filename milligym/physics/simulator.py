@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from milligym import _validation as check
+from milligym import _checks as check
 from milligym.physics import gait as gaits
 from milligym.physics import kernels as K
 from milligym.physics.batch import (
@@ -258,7 +258,7 @@ class Simulator:
             f,
             v,
             dt,
-            validate=False,
+            check_inputs=False,
             record=rec,
             record_dt_s=self._record_dt,
             record_t0_s=self._n_recorded * self._record_dt,

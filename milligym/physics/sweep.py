@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from milligym.physics import kernels as K
-from milligym.physics.batch import BatchSimulator, SimulationError, validate_drive
+from milligym.physics.batch import BatchSimulator, SimulationError, check_drive
 from milligym.physics.robot import Robot
 
 #: lanes per chunk: ~0.1-1 s of kernel work, well above a Ray task's ~1 ms overhead
@@ -131,7 +131,7 @@ def run_lanes(
             )
         columns[name] = np.broadcast_to(arr, (n,))
     # every lane checked here, named by its index in the caller's arrays, before any runs
-    validate_drive(robots, columns["frequency_hz"], columns["voltage_v"], columns["window_s"])
+    check_drive(robots, columns["frequency_hz"], columns["voltage_v"], columns["window_s"])
     bad = ~np.isfinite(columns["transient_s"]) | (columns["transient_s"] < 0.0)
     if np.any(bad):
         lane = int(np.flatnonzero(bad)[0])

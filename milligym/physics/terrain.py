@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from milligym import _validation as check
+from milligym import _checks as check
 
 
 @dataclass(frozen=True)

@@ -79,7 +79,7 @@ def make_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict, *, reseed: b
 
 
 def resolve(args: Args) -> dict:
-    """The full configuration of a run (validated before any work starts)."""
+    """The full configuration of a run (checked before any work starts)."""
     hp = load_hyperparams(args.algo)
     overrides = parse_key_values(args.hp, "--hp")
     kwargs = {**hp["kwargs"], **overrides}
