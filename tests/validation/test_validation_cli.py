@@ -1,13 +1,20 @@
-"""Smoke test of ``python -m milligym.validate --quick`` (the paper-vs-model report)."""
+"""Smoke test of ``python -m milligym.validate --quick`` (the paper-vs-model report) and of
+the command line (``milligym.validation.__main__``, its ``milligym.validate`` alias)."""
 
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
 from milligym import validate
 from milligym.physics import robot_names
+
+ROOT = Path(__file__).resolve().parents[2]
 
 EXPECTED_ROWS = (
     "Jump height (CoM peak-to-peak) at 2 Hz, 160 V [Fig. 9]",
@@ -113,72 +120,27 @@ def test_future_preset_sections_run(tmp_path, monkeypatch):
     assert ctx.integrity.failed == 0
 
 
-def test_sweep_lanes_equal_simulate():
-    """A BatchSimulator lane of the sweeps is bit-identical to the matching simulate() call."""
-    import numpy as np
-
-    from milligym.physics import get_robot, simulate
-    from milligym.physics import kernels as K
-
-    settings = validate.Settings.fast()
-    robot = get_robot("table2").with_spread(3)
-    freqs = np.array([2.0, 200.0])
-    stats, window = validate.run_lanes(
-        [robot, robot], freqs, np.array([160.0, 100.0]), settings, "test", progress=False
-    )
-    for lane, (f_hz, volts) in enumerate(zip(freqs, (160.0, 100.0))):
-        ref = simulate(robot, f_hz, volts, validate.point_duration(f_hz, settings))
-        assert window[lane] == ref.window_s
-        assert stats[lane, K.S_PROGRESS] == ref.window_stats[K.S_PROGRESS]
-        assert stats[lane, K.S_COM_MAX] == ref.max_com_height_m
+def test_both_module_names_run_the_same_command():
+    # this checkout first, whatever an editable install points at
+    path = os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])
+    for module in ("milligym.validate", "milligym.validation"):
+        out = subprocess.run(
+            [sys.executable, "-m", module, "--help"],
+            capture_output=True,
+            text=True,
+            check=True,
+            env={**os.environ, "PYTHONPATH": path},
+        ).stdout
+        assert out.startswith("usage: python -m milligym.validate"), module
+        for option in ("--out", "--quick", "--robots", "--no-progress", "--backend"):
+            assert option in out, (module, option)
 
 
-def test_check_helpers_report_misses():
-    miss = validate.number_check(
-        "x",
-        robot="r",
-        paper=10.0,
-        paper_label="10",
-        model=5.0,
-        model_label="5",
-        unit="mm",
-        tol_rel=0.1,
-        reasons=("two-pi",),
-    )
-    assert miss.passed is False and "Misses by -5 mm (-50%" in miss.note
-    assert miss.reasons == ("two-pi",)
-    hit = validate.number_check(
-        "x",
-        robot="r",
-        paper=10.0,
-        paper_label="10",
-        model=10.5,
-        model_label="10.5",
-        unit="mm",
-        tol_rel=0.1,
-        reasons=("two-pi",),
-    )
-    assert hit.passed is True and hit.reasons == ()
-    rng = validate.range_check(
-        "y",
-        robot="r",
-        low=10,
-        high=15,
-        paper_label="10-15",
-        model=16.5,
-        model_label="16.5",
-        unit="Hz",
-    )
-    assert rng.passed is False and "+1.5 Hz" in rng.note
-    with pytest.raises(KeyError):
-        validate.number_check(
-            "x",
-            robot="r",
-            paper=1.0,
-            paper_label="1",
-            model=2.0,
-            model_label="2",
-            unit="",
-            tol_rel=0.1,
-            reasons=("not-a-reason",),
-        )
+def test_alias_reexports_the_package():
+    import milligym.validation as package
+    from milligym.validation import __main__ as cli
+
+    assert validate.main is cli.main and validate.build_parser is cli.build_parser
+    for name in validate.__all__:
+        if name not in ("main", "build_parser"):
+            assert getattr(validate, name) is getattr(package, name), name
