@@ -102,6 +102,7 @@ class TwoLegRuns:
 
     @property
     def natural_frequency_hz(self) -> float:
+        """f_n of the first leg mode (Hz)."""
         return self.robot.modes[0].natural_frequency_hz
 
     @cached_property
