@@ -8,6 +8,7 @@ registered on import.
 from milligym._version import __version__
 from milligym.physics import (
     GAITS,
+    BatchSimulator,
     LegMode,
     PeriodStats,
     Robot,
@@ -19,6 +20,7 @@ from milligym.physics import (
     get_robot,
     robot_names,
     simulate,
+    window_metrics,
 )
 from milligym.registration import register_envs
 
@@ -26,6 +28,7 @@ register_envs()
 
 __all__ = [
     "GAITS",
+    "BatchSimulator",
     "LegMode",
     "PeriodStats",
     "Robot",
@@ -38,4 +41,5 @@ __all__ = [
     "get_robot",
     "robot_names",
     "simulate",
+    "window_metrics",
 ]

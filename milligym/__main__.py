@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+from milligym._cli import check_output_file
 from milligym.physics import robot_names, simulate
 
 
@@ -29,7 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--out",
         type=Path,
         default=Path("milligym_demo.png"),
-        help="where to write the trajectory plot (PNG)",
+        help="where to write the trajectory plot (PNG; '.png' is added to a name without one)",
     )
     return parser
 
@@ -38,6 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     start = time.perf_counter()
     try:
+        out = check_output_file(args.out)
         result = simulate(
             args.robot,
             args.frequency_hz,
@@ -68,8 +70,8 @@ def main(argv: list[str] | None = None) -> int:
         f"{result.robot.energy_convention} energy)"
     )
     print(f"computed in {elapsed:.2f} s (includes JIT compilation on a cold cache)")
-    write_plot(result, args.out)
-    print(f"plot written to {args.out}")
+    write_plot(result, out)
+    print(f"plot written to {out}")
     return 0
 
 

@@ -156,9 +156,7 @@ class RayBackend(Backend):
 
     def _run(self, fn, payloads, weights, progress) -> list[Any]:
         ray = self._ray
-        task = ray.remote(num_cpus=1, max_retries=self.max_retries, retry_exceptions=False)(
-            _call
-        )
+        task = ray.remote(num_cpus=1, max_retries=self.max_retries, retry_exceptions=False)(_call)
         function = ray.put(fn)
         refs = [task.remote(function, payload) for payload in payloads]
         where = {ref: k for k, ref in enumerate(refs)}

@@ -2,8 +2,9 @@
 
 Every policy plays one episode per seed ``seed_base + k`` (k < episodes) on the native
 vector env, so all policies face the same robots (fabrication realisations), courses and
-noise. The default seed base (1,000,000) is disjoint from training's seeds (training
-lanes draw from seed x 100,000 + lane and periodic evaluation from 900,000 + lane).
+noise. The default seed base (1,000,000) is disjoint from training's seeds by construction
+(:mod:`milligym.seeds`: training lanes start at 2^40, periodic evaluation uses 900,000 +
+k); a seed range reaching either is refused.
 Metrics per episode: success (goal reached before the time limit), time to goal (s),
 distance (mm), charging energy (mJ), energy per metre (J/m), cost of transport eta
 (paper eq. 21 over the episode), return. Summaries give the mean with a 95 % confidence
@@ -21,11 +22,12 @@ from typing import Any
 
 import numpy as np
 
+from milligym import seeds
 from milligym._io import atomic_write_json, atomic_write_text
 from milligym._progress import counter_bar
 from milligym.physics.metrics import cost_of_transport
 
-HELD_OUT_SEED_BASE = 1_000_000
+HELD_OUT_SEED_BASE = seeds.HELD_OUT_SEED_BASE
 METRICS = (
     "success",
     "time_to_goal_s",
@@ -233,6 +235,7 @@ def evaluate(
     episodes: int = 100,
     seed_base: int = HELD_OUT_SEED_BASE,
     max_episode_steps: int | None = None,
+    env_id: str = "MilliGait-v0",
     out_dir: str | Path | None = None,
     overwrite: bool = False,
     progress: bool = True,
@@ -244,24 +247,43 @@ def evaluate(
     privileged observation). Returns the per-policy results; with ``out_dir`` also writes
     ``results.csv``, ``results.json`` and the figures (refusing to overwrite earlier
     results unless ``overwrite``). Bad names, unreadable models or invalid kwargs raise
-    ``ValueError`` before any episode runs. ``backend``: where the chunks of episodes run
+    ``ValueError`` before any episode runs (as do a seed range that reaches training
+    seeds and an output folder that cannot be written). ``max_episode_steps`` (or the same
+    key in ``env_kwargs``) is the time limit in control periods; by default it is the
+    registered duration of ``env_id`` at the configured control period (v0: 28 s, i.e.
+    56 periods of 0.5 s, 112 of 0.25 s). ``backend``: where the chunks of episodes run
     (:mod:`milligym.backends`; default local; identical results on every backend).
     """
+    from milligym._cli import check_output_folder
     from milligym.agents.registry import make_policy, needs_privileged
     from milligym.backends import using_backend
-    from milligym.envs.task import DEFAULT_HORIZON_STEPS, TaskConfig
+    from milligym.envs.options import episode_steps, split_env_kwargs
+    from milligym.envs.task import TaskConfig
 
-    env_kwargs = dict(env_kwargs or {})
     if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
         raise ValueError(f"episodes must be a positive integer, got {episodes!r}")
-    if max_episode_steps is None:
-        max_episode_steps = DEFAULT_HORIZON_STEPS
+    seeds.check_evaluation_seeds(seed_base, episodes, "seed_base")
+    env_kwargs, steps_in_kwargs = split_env_kwargs(env_id, dict(env_kwargs or {}))
+    if max_episode_steps is not None and steps_in_kwargs is not None:
+        if max_episode_steps != steps_in_kwargs:
+            raise ValueError(
+                f"max_episode_steps given twice ({max_episode_steps} and "
+                f"{steps_in_kwargs} in env_kwargs)"
+            )
+    explicit = max_episode_steps if max_episode_steps is not None else steps_in_kwargs
+    if explicit is not None and (
+        isinstance(explicit, bool) or not isinstance(explicit, int) or explicit < 1
+    ):
+        raise ValueError(f"max_episode_steps must be a positive integer, got {explicit!r}")
+    max_episode_steps = episode_steps(env_id, TaskConfig(**env_kwargs), explicit)
     out_path = Path(out_dir) if out_dir is not None else None
-    if out_path is not None and (out_path / "results.json").exists() and not overwrite:
-        raise ValueError(
-            f"{out_path / 'results.json'} exists; choose another --out or pass "
-            "--overwrite to replace it"
-        )
+    if out_path is not None:
+        if (out_path / "results.json").exists() and not overwrite:
+            raise ValueError(
+                f"{out_path / 'results.json'} exists; choose another --out or pass "
+                "--overwrite to replace it"
+            )
+        check_output_folder(out_path, "out_dir")
     # build everything first: errors before any episode runs
     prepared = []
     for item in policies:
@@ -307,6 +329,7 @@ def evaluate(
                 "seed_base": seed_base,
                 "seeds": f"{seed_base}..{seed_base + episodes - 1}",
                 "max_episode_steps": max_episode_steps,
+                "env_id": env_id,
                 "seconds": seconds,
             },
         )

@@ -15,8 +15,6 @@ def test_layers_and_no_import_cycles():
     exe = shutil.which("lint-imports")
     if exe is None:
         pytest.skip("import-linter is not installed (pip install -e '.[dev]')")
-    run = subprocess.run(
-        [exe, "--no-cache"], cwd=ROOT, capture_output=True, text=True, timeout=300
-    )
+    run = subprocess.run([exe, "--no-cache"], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stdout + run.stderr
     assert "BROKEN" not in run.stdout

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import pickle
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -17,33 +18,122 @@ from milligym.envs.actions import grid_to_action
 ALGORITHMS = ("ppo", "sac", "td3", "a2c", "recurrentppo")
 
 
-def _algo_class(name: str):
-    name = name.lower().replace("_", "").replace("-", "")
-    if name in ("recurrentppo", "ppolstm"):
+def algorithm_class(name: str):
+    """The stable-baselines3 (or sb3-contrib) class of an algorithm name."""
+    key = name.lower().replace("_", "").replace("-", "")
+    if key in ("recurrentppo", "ppolstm"):
         from sb3_contrib import RecurrentPPO
 
         return RecurrentPPO
     import stable_baselines3 as sb3
 
     classes = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3, "a2c": sb3.A2C}
-    if name not in classes:
+    if key not in classes:
         raise ValueError(f"unknown algorithm {name!r}; allowed: {', '.join(ALGORITHMS)}")
-    return classes[name]
+    return classes[key]
 
 
-def resolve_model_path(path: str | Path) -> Path:
-    """A model zip, or a run folder holding ``best_model.zip`` / ``model.zip``."""
+@dataclass(frozen=True)
+class SavedModel:
+    """A saved model and what it needs to act as it was trained, wherever it sits.
+
+    Attributes:
+        model: the ``.zip``.
+        config: the training configuration (``config.json`` of a train.py run; empty if
+            none was found).
+        stats: its observation-normalisation statistics, or ``None``.
+        layout: where it was found: ``"run"`` (a train.py run folder), ``"checkpoint"``
+            (its ``checkpoints/`` or ``best/``), ``"rl-zoo3"`` or ``"model"`` (a bare zip).
+    """
+
+    model: Path
+    config: dict
+    stats: Path | None
+    layout: str
+
+
+def locate_model(path: str | Path) -> SavedModel:
+    """Find a model's configuration and normalisation statistics: a train.py run folder
+    (``best_model.zip``, else ``model.zip``), any zip inside one (``checkpoints/``,
+    ``best/``), an rl-zoo3 experiment folder or model (statistics in
+    ``<folder>/<env id>/vecnormalize.pkl``), or a bare zip."""
     p = Path(path)
     if p.is_dir():
         for candidate in ("best_model.zip", "model.zip"):
             if (p / candidate).is_file():
-                return p / candidate
-        raise ValueError(f"run folder {str(p)!r} holds no best_model.zip or model.zip")
+                return locate_model(p / candidate)
+        zips = sorted(p.glob("*.zip"))
+        if len(zips) == 1:
+            return locate_model(zips[0])
+        raise ValueError(
+            f"folder {str(p)!r} holds no best_model.zip or model.zip"
+            + (f" and {len(zips)} other zips; name one" if zips else "")
+        )
     if not p.is_file():
         raise ValueError(f"model file {str(p)!r} does not exist")
     if not zipfile.is_zipfile(p):
         raise ValueError(f"model file {str(p)!r} is not a stable-baselines3 zip archive")
-    return p
+    folder = p.parent
+    nested = folder.name in ("checkpoints", "best")
+    run_dir = folder.parent if nested else folder
+    config_path = run_dir / "config.json"
+    if config_path.is_file():
+        try:
+            config = json.loads(config_path.read_text())
+        except json.JSONDecodeError as error:
+            raise ValueError(f"{config_path} is not valid JSON: {error}") from error
+        stats = stats_path(p) if stats_path(p).is_file() else None
+        if config.get("normalize") and stats is None:
+            raise ValueError(
+                f"{p} was trained with observation normalisation but its statistics "
+                f"{stats_path(p).name} are missing"
+            )
+        return SavedModel(p, config, stats, "checkpoint" if nested else "run")
+    if stats_path(p).is_file():
+        return SavedModel(p, {}, stats_path(p), "model")
+    zoo_stats = sorted(folder.glob("*/vecnormalize.pkl"))
+    zoo_configs = sorted(folder.glob("*/config.yml"))
+    if zoo_configs:
+        if len(zoo_stats) > 1:
+            raise ValueError(f"{folder} holds several rl-zoo3 statistics {zoo_stats}; name one")
+        normalize = _zoo_normalize(zoo_configs[0])
+        if normalize and not zoo_stats:
+            raise ValueError(
+                f"{p} was trained by rl-zoo3 with normalisation ({zoo_configs[0]}) but "
+                f"{zoo_configs[0].parent / 'vecnormalize.pkl'} is missing"
+            )
+        return SavedModel(p, {}, zoo_stats[0] if zoo_stats else None, "rl-zoo3")
+    return SavedModel(p, {}, None, "model")
+
+
+def _zoo_normalize(config_yml: Path) -> bool:
+    """Whether an rl-zoo3 ``config.yml`` (pairs of [key, value]) turns normalisation on."""
+    try:
+        import yaml
+    except ImportError:  # rl-zoo3 installs PyYAML; without it, trust the statistics file
+        return False
+
+    class ZooLoader(yaml.SafeLoader):
+        """Safe YAML plus the one Python tag rl-zoo3 writes (an OrderedDict of pairs)."""
+
+    def ordered_pairs(loader, node):
+        return loader.construct_sequence(node.value[0], deep=True)
+
+    ZooLoader.add_constructor(
+        "tag:yaml.org,2002:python/object/apply:collections.OrderedDict", ordered_pairs
+    )
+    try:
+        data = yaml.load(config_yml.read_text(), Loader=ZooLoader) or []  # noqa: S506
+    except yaml.YAMLError as error:
+        raise ValueError(f"{config_yml} is not readable YAML: {error}") from error
+    pairs = dict(data) if isinstance(data, list) else dict(data or {})
+    value = pairs.get("normalize", False)
+    return bool(value) and value not in ("False", "false")
+
+
+def resolve_model_path(path: str | Path) -> Path:
+    """The model zip that :func:`locate_model` finds for ``path``."""
+    return locate_model(path).model
 
 
 class SB3Policy(Policy):
@@ -62,36 +152,27 @@ class SB3Policy(Policy):
         self, env: Any, path: str | Path, algo: str | None = None, device: str = "cpu"
     ) -> None:
         super().__init__(env)
-        model_path = resolve_model_path(path)
-        run_dir = model_path.parent
-        config = {}
-        if (run_dir / "config.json").is_file():
-            try:
-                config = json.loads((run_dir / "config.json").read_text())
-            except json.JSONDecodeError as error:
-                raise ValueError(f"{run_dir / 'config.json'} is not valid JSON: {error}") from error
+        saved = locate_model(path)
+        model_path = saved.model
+        config = saved.config
         algo = algo or config.get("algo") or "ppo"
         try:
-            self.model = _algo_class(algo).load(str(model_path), device=device)
+            self.model = algorithm_class(algo).load(str(model_path), device=device)
         except (zipfile.BadZipFile, KeyError, ValueError, RuntimeError, EOFError) as error:
             raise ValueError(
                 f"cannot load {str(model_path)!r} as a {algo} model: {error}"
             ) from error
-        self.name = f"sb3:{algo}:{model_path.parent.name}"
-        self.recurrent = _algo_class(algo).__name__ == "RecurrentPPO"
+        self.name = f"sb3:{algo}:{_run_label(saved)}"
+        self.recurrent = algorithm_class(algo).__name__ == "RecurrentPPO"
         self._norm = None
-        stats = stats_path(model_path)
-        if config.get("normalize") and not stats.is_file():
-            raise ValueError(
-                f"{model_path} was trained with observation normalisation but "
-                f"its statistics {stats.name} are missing"
-            )
-        if stats.is_file():
+        if saved.stats is not None:
             try:
-                with stats.open("rb") as handle:
+                with saved.stats.open("rb") as handle:
                     self._norm = pickle.load(handle)
             except (pickle.UnpicklingError, EOFError, AttributeError) as error:
-                raise ValueError(f"{stats} is not readable normalisation data: {error}") from error
+                raise ValueError(
+                    f"{saved.stats} is not readable normalisation data: {error}"
+                ) from error
         expected = self.model.observation_space.shape
         if expected != (len(self.config.obs_names),):
             raise ValueError(
@@ -100,7 +181,7 @@ class SB3Policy(Policy):
             )
         self._state = None
         self._episode_start = None
-        self._grid = config.get("action_grid")
+        self._grid = _action_grid(self.model, config, model_path)
 
     def reset(self, seed: int | None = None, n_envs: int = 1) -> None:
         super().reset(seed, n_envs)
@@ -132,3 +213,33 @@ class SB3Policy(Policy):
         if self._grid is None:
             return action
         return grid_to_action(self.config, self._grid, action)
+
+
+def _run_label(saved: SavedModel) -> str:
+    folder = saved.model.parent
+    if saved.layout == "checkpoint":
+        return f"{folder.parent.name}/{saved.model.stem}"
+    return folder.name
+
+
+def _action_grid(model, config: dict, model_path: Path) -> tuple[int, int] | None:
+    """The drive grid a model acts on, read from the model's own action space (a
+    ``MultiDiscrete`` of (frequencies, voltages)), checked against its configuration."""
+    from gymnasium import spaces
+
+    space = model.action_space
+    grid = None
+    if isinstance(space, spaces.MultiDiscrete):
+        if space.nvec.shape != (2,):
+            raise ValueError(
+                f"model {str(model_path)!r} acts on MultiDiscrete{space.nvec.tolist()}; a drive "
+                "grid has two axes (frequencies, voltages)"
+            )
+        grid = (int(space.nvec[0]), int(space.nvec[1]))
+    saved = config.get("action_grid")
+    if saved is not None and (grid is None or tuple(saved) != grid):
+        raise ValueError(
+            f"model {str(model_path)!r}: its configuration names the action grid {saved} but "
+            f"the model's action space is {space}"
+        )
+    return grid

@@ -10,6 +10,7 @@ final observation in ``infos[i]["terminal_observation"]`` and
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import fields, replace
 from typing import Any
 
 import numpy as np
@@ -25,6 +26,11 @@ except ImportError as error:  # pragma: no cover - exercised without the extra
 
 from milligym.envs.milli_gait import python_scalar
 from milligym.envs.task import DEFAULT_HORIZON_STEPS, GaitTask, TaskConfig
+
+TASK_FIELDS = tuple(f.name for f in fields(TaskConfig))
+#: task-configuration fields that may change between steps (they enter only the reward
+#: and the observation noise, not the simulator or the spaces)
+RUNTIME_FIELDS = ("energy_weight", "progress_weight", "sensor_noise")
 
 
 class MilliGaitSB3VecEnv(VecEnv):
@@ -117,15 +123,72 @@ class MilliGaitSB3VecEnv(VecEnv):
     def close(self) -> None:
         return None
 
+    # The lanes share one task configuration and one batched simulator: attributes and
+    # methods are batch-wide, so they are read, set or called once, for every lane.
     def get_attr(self, attr_name: str, indices=None) -> list[Any]:
-        return [getattr(self, attr_name)] * len(self._indices(indices))
+        """``attr_name`` of the task configuration (e.g. ``energy_weight``) or of this
+        adapter, once per requested lane."""
+        lanes = self._indices(indices)
+        if attr_name in TASK_FIELDS:
+            return [getattr(self.task.config, attr_name)] * len(lanes)
+        return [getattr(self, attr_name)] * len(lanes)
 
     def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        """Set an attribute for every lane: a task-configuration field that may change
+        between steps (``RUNTIME_FIELDS``; checked like the constructor's) or an adapter
+        attribute. A subset of lanes is refused: the lanes share one configuration."""
+        self._whole_batch(indices, "set_attr")
+        if attr_name in TASK_FIELDS:
+            if attr_name not in RUNTIME_FIELDS:
+                raise ValueError(
+                    f"set_attr({attr_name!r}): this task field fixes the simulator and the "
+                    f"spaces and cannot change after construction; fields that can: "
+                    f"{', '.join(RUNTIME_FIELDS)} (build a new env for the others)"
+                )
+            self.task.config = replace(self.task.config, **{attr_name: value}).resolved()
+            return
         setattr(self, attr_name, value)
 
     def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs):
-        method = getattr(self, method_name)
-        return [method(*method_args, **method_kwargs) for _ in self._indices(indices)]
+        """Call a method of this adapter once (it acts on every lane) and return its result
+        once per requested lane; a subset of lanes is refused."""
+        lanes = self._indices(indices)
+        self._whole_batch(indices, "env_method")
+        result = getattr(self, method_name)(*method_args, **method_kwargs)
+        return [result] * len(lanes)
+
+    def _whole_batch(self, indices, what: str) -> None:
+        lanes = self._indices(indices)
+        if sorted(set(lanes)) != list(range(self.num_envs)):
+            raise ValueError(
+                f"{what}: indices {indices!r} select some lanes only; the lanes of "
+                f"MilliGaitSB3VecEnv share one configuration, allowed: indices=None (all)"
+            )
+
+    # ------------------------------------------------------------ checkpoints
+    def get_state(self) -> dict[str, Any]:
+        """Everything that determines the next steps (task, simulator, generators), for an
+        exact resume (picklable; restore with :meth:`set_state`)."""
+        return {
+            "task": self.task,
+            "rngs": self._rngs,
+            "returns": self._returns.copy(),
+            "max_episode_steps": self.max_episode_steps,
+        }
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore a :meth:`get_state` snapshot (taken from an adapter like this one)."""
+        task = state["task"]
+        if task.n_lanes != self.num_envs or task.config != self.task.config:
+            raise ValueError(
+                "the saved adapter state belongs to a different configuration "
+                f"({task.n_lanes} lanes, {task.config!r}); expected {self.num_envs} lanes and "
+                f"{self.task.config!r}"
+            )
+        self.task = task
+        self._rngs = list(state["rngs"])
+        self._returns = np.asarray(state["returns"], dtype=float).copy()
+        self.max_episode_steps = int(state["max_episode_steps"])
 
     def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
         return [False] * len(self._indices(indices))

@@ -2,6 +2,7 @@
 
 from milligym.physics.batch import BatchSimulator
 from milligym.physics.gait import GAITS
+from milligym.physics.metrics import WindowMetrics, window_metrics
 from milligym.physics.presets import get_robot, robot_names
 from milligym.physics.robot import LegMode, NondimGroups, Robot, mode_direction
 from milligym.physics.simulator import (
@@ -25,8 +26,10 @@ __all__ = [
     "Simulator",
     "Surface",
     "Terrain",
+    "WindowMetrics",
     "get_robot",
     "mode_direction",
     "robot_names",
     "simulate",
+    "window_metrics",
 ]

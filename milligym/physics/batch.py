@@ -15,6 +15,7 @@ import numpy as np
 
 from milligym import _checks as check
 from milligym.physics import kernels as K
+from milligym.physics.jit import first_call_notice
 from milligym.physics.presets import get_robot
 from milligym.physics.robot import Robot
 from milligym.physics.tables import (
@@ -311,22 +312,23 @@ class BatchSimulator:
         opts[K.O_REC_DT] = record_dt_s
         opts[K.O_REC_T0] = record_t0_s
         kernel = K.advance_batch if (self.parallel and n > 1) else K.advance_serial
-        kernel(
-            self._tables,
-            self._ground,
-            self.x,
-            self.ix,
-            f,
-            v,
-            dt,
-            self.stats,
-            self.status,
-            self._no_rec if record is None else record,
-            self._no_cyc if cycles is None else cycles,
-            self._no_log if events is None else events,
-            opts,
-            *self._work,
-        )
+        with first_call_notice(kernel.__name__):
+            kernel(
+                self._tables,
+                self._ground,
+                self.x,
+                self.ix,
+                f,
+                v,
+                dt,
+                self.stats,
+                self.status,
+                self._no_rec if record is None else record,
+                self._no_cyc if cycles is None else cycles,
+                self._no_log if events is None else events,
+                opts,
+                *self._work,
+            )
         if check:
             self.raise_for_status()
         return self.stats

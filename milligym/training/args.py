@@ -10,6 +10,10 @@ from dataclasses import MISSING, dataclass, field, fields
 from typing import get_type_hints
 
 ALGOS = ("ppo", "sac", "td3", "a2c", "recurrentppo")
+#: Args fields that are not command-line options
+NOT_OPTIONS = ("given",)
+#: boolean options that are plain flags (no value), like evaluate.py's
+PLAIN_FLAGS = ("overwrite",)
 
 
 @dataclass
@@ -53,7 +57,10 @@ class Args:
     progress: bool = True
     """show a progress bar"""
     overwrite: bool = False
-    """allow writing into an existing run folder that is not being resumed"""
+    """start afresh although the run folder exists: the old folder is moved aside to
+    <name>.replaced-<UTC time>, never deleted"""
+    given: frozenset[str] = frozenset()
+    """(set by the parser, not an option) the options given on the command line"""
 
 
 def field_docs(cls: type) -> dict[str, str]:
@@ -82,7 +89,9 @@ def _bool(text: str) -> bool:
     raise argparse.ArgumentTypeError(f"expected a boolean (true/false), got {text!r}")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(defaults: bool = True) -> argparse.ArgumentParser:
+    """train.py's parser; ``defaults=False`` leaves options that are not given out of the
+    namespace (how :func:`parse_args` finds the given ones)."""
     parser = argparse.ArgumentParser(
         prog="python train.py",
         description=Args.__doc__,
@@ -91,14 +100,21 @@ def build_parser() -> argparse.ArgumentParser:
     docs = field_docs(Args)
     hints = get_type_hints(Args)
     for f in fields(Args):
+        if f.name in NOT_OPTIONS:
+            continue
         flag = "--" + f.name.replace("_", "-")
         default = f.default if f.default is not MISSING else f.default_factory()  # type: ignore
         hint = str(hints[f.name])
-        kwargs: dict = {"default": default, "help": docs.get(f.name, "")}
+        kwargs: dict = {
+            "default": default if defaults else argparse.SUPPRESS,
+            "help": docs.get(f.name, ""),
+        }
         if f.name == "algo":
             kwargs["choices"] = ALGOS
         if "list" in hint:
             kwargs["nargs"] = "*"
+        elif f.name in PLAIN_FLAGS:
+            kwargs["action"] = "store_true"
         elif "bool" in hint:
             kwargs["type"] = _bool
             kwargs["metavar"] = "BOOL"
@@ -109,5 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def parse_args(argv: list[str] | None = None) -> Args:
+    """Parse a command line; ``Args.given`` records which options it set."""
     namespace = build_parser().parse_args(argv)
-    return Args(**vars(namespace))
+    given = frozenset(vars(build_parser(defaults=False).parse_args(argv)))
+    return Args(**vars(namespace), given=given)

@@ -1,189 +1,161 @@
-"""The training loop behind ``python train.py`` (see :mod:`milligym.training.args`).
+"""The training loop behind ``python train.py`` / ``milligym-train`` (options:
+:mod:`milligym.training.args`).
 
 Run folder ``<output_dir>/<run_name>/``: ``model.zip`` (final), ``best_model.zip`` (best
-periodic evaluation on held-out seeds), each with ``*.vecnormalize.pkl`` statistics,
-``checkpoints/``, ``tb/`` (TensorBoard), ``config.json`` (resolved configuration) and
-``summary.json``. Every file is written atomically (write, then rename). Ctrl-C saves a
-checkpoint; ``--resume`` continues from the newest checkpoint with the timestep count
-carried over.
+periodic evaluation on the periodic-evaluation seeds, :mod:`milligym.seeds`), each with
+``*.vecnormalize.pkl`` statistics, ``checkpoints/`` and ``best/`` (see
+:mod:`milligym.training.checkpoints`), ``eval/evaluations.npz`` (every periodic
+evaluation), ``tb/`` (TensorBoard), ``config.json`` (the resolved configuration) and
+``summary.json``. Every file is written atomically.
+
+A start is checked completely - options, hyperparameters, environment arguments, the
+model built in memory - before the run folder is created, so a failed start leaves
+nothing behind. ``--resume`` continues a run from its newest complete checkpoint (or a
+given one) exactly: the same options (a changed one is refused), the evaluation history
+and best model as they were at the checkpoint, the training episodes' generators
+continued, the wall time summed over sessions. A kill at any instant loses at most the
+steps since the last checkpoint; Ctrl-C stops at the end of the current step and saves a
+checkpoint there.
 """
 
 from __future__ import annotations
 
 import json
-import platform
+import shutil
 import sys
 import time
-from dataclasses import asdict
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from milligym._cli import parse_key_values
+from milligym import seeds
 from milligym._io import atomic_write_json, save_model_atomic, stats_path
-from milligym._version import __version__
-from milligym.training.args import ALGOS, Args
-
-HYPERPARAM_DIR = Path(__file__).with_name("hyperparams")
-TRAIN_SEED_STRIDE = 100_000  # training lanes use seeds seed * stride + lane + episode draws
-EVAL_SEED_BASE = 900_000  # periodic evaluation during training
-HELD_OUT_SEED_BASE = 1_000_000  # evaluate.py's held-out seeds (disjoint from both)
-
-
-def load_hyperparams(algo: str) -> dict:
-    if algo not in ALGOS:
-        raise ValueError(f"unknown algorithm {algo!r}; allowed: {', '.join(ALGOS)}")
-    return json.loads((HYPERPARAM_DIR / f"{algo}.json").read_text())
+from milligym.training.args import Args
+from milligym.training.checkpoints import (
+    EvaluationHistory,
+    checkpoint_paths,
+    load_state,
+    remove_partial_files,
+    replay_path,
+    restore_best,
+    state_path,
+)
+from milligym.training.config import algo_class, check_resume_options, is_milligait, resolve
 
 
-def algo_class(algo: str):
-    if algo == "recurrentppo":
-        from sb3_contrib import RecurrentPPO
+@dataclass
+class Plan:
+    """What a start will do, decided before anything is written."""
 
-        return RecurrentPPO
-    import stable_baselines3 as sb3
-
-    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3, "a2c": sb3.A2C}[algo]
-
-
-def is_milligait(env_id: str) -> bool:
-    import gymnasium as gym
-
-    import milligym  # noqa: F401  (registration)
-
-    try:
-        spec = gym.spec(env_id)
-    except gym.error.Error as error:
-        raise ValueError(f"env id {env_id!r} is not registered: {error}") from None
-    return str(spec.entry_point).startswith("milligym.")
+    config: dict
+    run_dir: Path
+    resume_from: Path | None = None
+    state: Any = None
+    replace_existing: bool = False
 
 
-def make_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict, *, reseed: bool = False):
-    """The training (or evaluation) VecEnv: the native adapter for MilliGait ids."""
-    import gymnasium as gym
-
+def make_env(config: dict, *, evaluation: bool = False):
+    """The training (or periodic-evaluation) VecEnv: the native adapter for MilliGait ids."""
+    env_id, env_kwargs = config["env_id"], config["env_kwargs"]
+    if evaluation:
+        n, seed = min(config["eval_episodes"], 16), config["eval_seed_base"]
+    else:
+        n, seed = config["n_envs"], config["train_seed"]
     if is_milligait(env_id):
+        import gymnasium as gym
+
+        from milligym.envs.options import episode_steps, split_env_kwargs
         from milligym.envs.sb3 import MilliGaitSB3VecEnv
-        from milligym.envs.task import DEFAULT_HORIZON_STEPS
+        from milligym.envs.task import TaskConfig
 
         spec = gym.spec(env_id)
+        kwargs, steps = split_env_kwargs(env_id, {**spec.kwargs, **env_kwargs})
         # a rare simulator failure truncates that lane's episode instead of ending the run
-        kwargs = {"on_simulation_error": "truncate", **spec.kwargs, **env_kwargs}
-        steps = kwargs.pop("max_episode_steps", spec.max_episode_steps or DEFAULT_HORIZON_STEPS)
+        kwargs = {"on_simulation_error": "truncate", **kwargs}
         return MilliGaitSB3VecEnv(
-            num_envs=n_envs, max_episode_steps=steps, seed=seed, reseed_on_reset=reseed, **kwargs
+            num_envs=n,
+            max_episode_steps=episode_steps(env_id, TaskConfig(**kwargs), steps),
+            seed=seed,
+            reseed_on_reset=evaluation,
+            **kwargs,
         )
     from stable_baselines3.common.env_util import make_vec_env
 
-    return make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs)
+    return make_vec_env(env_id, n_envs=n, seed=seed, env_kwargs=env_kwargs)
 
 
-def resolve(args: Args) -> dict:
-    """The full configuration of a run (checked before any work starts)."""
-    hp = load_hyperparams(args.algo)
-    overrides = parse_key_values(args.hp, "--hp")
-    kwargs = {**hp["kwargs"], **overrides}
-    env_kwargs = parse_key_values(args.env_kwargs, "--env-kwargs")
-    if args.device not in ("cpu", "auto") and not args.device.startswith("cuda"):
-        raise ValueError(f"--device must be cpu, auto or cuda[:N], got {args.device!r}")
-    for name in ("n_envs", "total_timesteps", "eval_freq"):
-        value = getattr(args, name)
-        if value is not None and value < 1:
-            raise ValueError(f"--{name.replace('_', '-')} must be a positive integer, got {value}")
-    if args.init_action not in ("run", "hop", "none"):
-        raise ValueError(f"--init-action must be run, hop or none, got {args.init_action!r}")
-    if args.eval_episodes < 1 or args.checkpoint_freq < 1:
-        raise ValueError("--eval-episodes and --checkpoint-freq must be positive integers")
-    return {
-        "algo": args.algo,
-        "env_id": args.env_id,
-        "env_kwargs": env_kwargs,
-        "n_envs": args.n_envs or hp["n_envs"],
-        "total_timesteps": args.total_timesteps or hp["total_timesteps"],
-        "seed": args.seed,
-        "device": args.device,
-        "normalize": hp["normalize"] if args.normalize is None else args.normalize,
-        "eval_freq": args.eval_freq or hp["eval_freq"],
-        "eval_episodes": args.eval_episodes,
-        "checkpoint_freq": args.checkpoint_freq,
-        "init_action": args.init_action,
-        "policy": hp["policy"],
-        "action_grid": hp.get("action_grid"),
-        "hyperparams": kwargs,
-        "train_seed": args.seed * TRAIN_SEED_STRIDE,
-        "eval_seed_base": EVAL_SEED_BASE,
-        "held_out_seed_base": HELD_OUT_SEED_BASE,
-        "versions": _versions(),
-    }
+# --------------------------------------------------------------------------- planning
+def plan_run(args: Args) -> Plan:
+    """Resolve a new run or locate the one to resume; nothing is written."""
+    if args.resume:
+        return _plan_resume(args)
+    config = resolve(args)
+    name = args.run_name or f"{args.algo}_{args.env_id}_seed{args.seed}".replace(":", "_")
+    run_dir = Path(args.output_dir) / name
+    exists = run_dir.exists() and any(run_dir.iterdir())
+    if exists and not args.overwrite:
+        raise ValueError(
+            f"run folder {run_dir} exists; use --resume {run_dir} to continue it, --run-name "
+            "for a new one, or --overwrite to move it aside and start afresh"
+        )
+    if run_dir.exists() and not run_dir.is_dir():
+        raise ValueError(f"{run_dir} exists and is not a folder")
+    return Plan(config=config, run_dir=run_dir, replace_existing=exists)
 
 
-def _versions() -> dict:
-    out = {"milligym": __version__, "python": platform.python_version()}
-    for name in ("stable_baselines3", "sb3_contrib", "torch", "gymnasium", "numpy", "numba"):
-        try:
-            out[name] = __import__(name).__version__
-        except ImportError:
-            pass
-    return out
+def _plan_resume(args: Args) -> Plan:
+    target = Path(args.resume)
+    if target.is_dir():
+        run_dir = target
+        found = checkpoint_paths(run_dir)
+        if not found:
+            raise ValueError(
+                f"--resume {target}: no complete checkpoint in {run_dir / 'checkpoints'}"
+                + ("" if (run_dir / "config.json").is_file() else " (and no config.json)")
+            )
+        resume_from = found[-1][1]
+    elif target.is_file():
+        if target.suffix != ".zip" or not state_path(target).is_file():
+            raise ValueError(
+                f"--resume {target}: not a checkpoint (a checkpoints/ckpt_<steps>.zip with its "
+                ".state.pkl) or a run folder"
+            )
+        resume_from = target
+        run_dir = target.parent.parent if target.parent.name == "checkpoints" else target.parent
+    else:
+        raise ValueError(f"--resume {target}: no such run folder or checkpoint")
+    config_path = run_dir / "config.json"
+    try:
+        saved = json.loads(config_path.read_text())
+    except (OSError, json.JSONDecodeError) as error:
+        raise ValueError(f"--resume {target}: cannot read {config_path}: {error}") from None
+    check_resume_options(args, saved)
+    state = load_state(resume_from)
+    total = args.total_timesteps if "total_timesteps" in args.given else saved["total_timesteps"]
+    if total is None or total < 1:
+        raise ValueError(f"--total-timesteps must be a positive integer, got {total}")
+    if total <= state.steps:
+        raise ValueError(
+            f"--resume {target}: the checkpoint is at {state.steps} steps and the run's budget "
+            f"is {total}; nothing to do (pass --total-timesteps larger than {state.steps} to "
+            "train further)"
+        )
+    config = {**saved, "total_timesteps": int(total)}
+    return Plan(config=config, run_dir=run_dir, resume_from=resume_from, state=state)
 
 
-def latest_checkpoint(run_dir: Path) -> Path | None:
-    ckpts = sorted(
-        (run_dir / "checkpoints").glob("ckpt_*.zip"), key=lambda p: int(p.stem.split("_")[1])
-    )
-    return ckpts[-1] if ckpts else None
-
-
-def train(args: Args) -> Path:
-    """Train and return the run folder (see module docstring)."""
-    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
+# --------------------------------------------------------------------------- building
+def build(plan: Plan):
+    """(model, training env, evaluation env, normalisation) in memory; bad hyperparameters
+    raise ``ValueError`` here, before the run folder exists."""
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-    resume_from: Path | None = None
-    if args.resume:
-        resume_path = Path(args.resume)
-        if resume_path.is_dir():
-            run_dir = resume_path
-            resume_from = latest_checkpoint(run_dir) or (
-                run_dir / "model.zip" if (run_dir / "model.zip").is_file() else None
-            )
-            if resume_from is None:
-                raise ValueError(f"--resume {args.resume}: no checkpoint or model.zip in it")
-        elif resume_path.is_file():
-            resume_from = resume_path
-            run_dir = (
-                resume_path.parent.parent
-                if resume_path.parent.name == "checkpoints"
-                else resume_path.parent
-            )
-        else:
-            raise ValueError(f"--resume {args.resume}: no such run folder or checkpoint")
-        saved = json.loads((run_dir / "config.json").read_text())
-        config = saved
-        config["total_timesteps"] = args.total_timesteps or saved["total_timesteps"]
-    else:
-        config = resolve(args)
-        name = args.run_name or f"{args.algo}_{args.env_id}_seed{args.seed}".replace(":", "_")
-        run_dir = Path(args.output_dir) / name
-        if run_dir.exists() and any(run_dir.iterdir()) and not args.overwrite:
-            raise ValueError(
-                f"run folder {run_dir} exists; use --resume {run_dir} to continue "
-                "it, --run-name for a new one, or --overwrite"
-            )
-        run_dir.mkdir(parents=True, exist_ok=True)
-        atomic_write_json(run_dir / "config.json", config)
-
+    config = plan.config
     cls = algo_class(config["algo"])
-    venv = make_env(config["env_id"], config["n_envs"], config["train_seed"], config["env_kwargs"])
-    eval_env = make_env(
-        config["env_id"],
-        min(config["eval_episodes"], 16),
-        config["eval_seed_base"],
-        config["env_kwargs"],
-        reseed=True,
-    )
-    venv = VecMonitor(venv)
-    eval_env = VecMonitor(eval_env)
+    venv = VecMonitor(make_env(config))
+    eval_env = VecMonitor(make_env(config, evaluation=True))
     grid = config.get("action_grid")
     if grid is not None and is_milligait(config["env_id"]):
         from milligym.training import grid as action_grid
@@ -191,140 +163,136 @@ def train(args: Args) -> Path:
         task_cfg = venv.venv.task.config
         venv = action_grid.wrap(venv, task_cfg, grid)
         eval_env = action_grid.wrap(eval_env, task_cfg, grid)
+    if plan.state is not None:
+        from milligym.training.callbacks import adapter_of
+
+        adapter_of(venv).set_state(plan.state.env_state)
     if config["normalize"]:
         gamma = config["hyperparams"].get("gamma", 0.99)
-        if resume_from is not None and stats_path(resume_from).is_file():
-            venv = VecNormalize.load(str(stats_path(resume_from)), venv)
+        if plan.resume_from is not None:
+            venv = VecNormalize.load(str(stats_path(plan.resume_from)), venv)
+            if plan.state.norm_returns is not None:
+                venv.returns = plan.state.norm_returns.copy()
         else:
             venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=gamma)
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
-    if resume_from is not None:
-        model = cls.load(
-            str(resume_from), env=venv, device=config["device"], tensorboard_log=str(run_dir / "tb")
-        )
-    else:
-        model = cls(
-            config["policy"],
-            venv,
-            seed=config["seed"],
-            device=config["device"],
-            tensorboard_log=str(run_dir / "tb"),
-            verbose=0,
-            **config["hyperparams"],
-        )
-    if resume_from is None and grid is None:
+    tb = str(plan.run_dir / "tb")
+    try:
+        if plan.resume_from is not None:
+            model = cls.load(str(plan.resume_from), env=venv, device=config["device"])
+            model.tensorboard_log = tb
+            if replay_path(plan.resume_from).is_file():
+                model.load_replay_buffer(str(replay_path(plan.resume_from)))
+        else:
+            model = cls(
+                config["policy"],
+                venv,
+                seed=config["seed"],
+                device=config["device"],
+                tensorboard_log=tb,
+                verbose=0,
+                **config["hyperparams"],
+            )
+    except (AssertionError, TypeError, ValueError) as error:
+        overrides = " ".join(f"{k}={v!r}" for k, v in config.get("hp_overrides", {}).items())
+        raise ValueError(
+            f"cannot build the {config['algo']} model"
+            + (f" with --hp {overrides}" if overrides else "")
+            + f": {error}"
+        ) from None
+    if plan.resume_from is None and grid is None:
         initialise_policy_mean(model, venv, config.get("init_action", "none"))
-    start_steps = int(model.num_timesteps)
-    remaining = max(0, int(config["total_timesteps"]) - start_steps)
+    return model, venv, eval_env, (venv if config["normalize"] else None)
 
-    norm = venv if config["normalize"] else None
 
-    class MilliGaitLogger(BaseCallback):
-        """TensorBoard: episode energy, cost of transport, success, steps per second."""
+def _prepare_folder(plan: Plan) -> None:
+    run_dir = plan.run_dir
+    if plan.resume_from is not None:
+        remove_partial_files(run_dir)
+        restore_best(run_dir, plan.state.evaluations, plan.state.steps)
+        plan.state.evaluations.save(run_dir / "eval" / "evaluations.npz")
+        return
+    if plan.replace_existing:
+        stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+        aside = run_dir.with_name(f"{run_dir.name}.replaced-{stamp}")
+        shutil.move(str(run_dir), str(aside))
+        print(f"--overwrite: the old run folder was moved to {aside}")
+    run_dir.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(run_dir / "config.json", plan.config)
 
-        def _on_training_start(self) -> None:
-            self._t0 = time.perf_counter()
-            self._steps0 = self.num_timesteps
 
-        def _on_step(self) -> bool:
-            for info, done in zip(self.locals.get("infos", []), self.locals.get("dones", [])):
-                if done:
-                    energy = info.get("episode_energy_j", np.nan)
-                    dist = info.get("distance_m", np.nan)
-                    self.logger.record_mean("milligym/episode_energy_mj", energy * 1e3)
-                    self.logger.record_mean("milligym/episode_distance_mm", dist * 1e3)
-                    if dist and dist > 0:
-                        self.logger.record_mean(
-                            "milligym/energy_per_mm_mj", energy * 1e3 / (dist * 1e3)
-                        )
-                    self.logger.record_mean("milligym/success", float(info.get("is_success", 0)))
-            elapsed = time.perf_counter() - self._t0
-            if elapsed > 0:
-                self.logger.record(
-                    "milligym/steps_per_second", (self.num_timesteps - self._steps0) / elapsed
-                )
-            return True
+# --------------------------------------------------------------------------- training
+def train(args: Args) -> Path:
+    """Train and return the run folder (see module docstring)."""
+    from milligym.training.callbacks import RunClock, Training, restore_model_state
 
-    class Checkpoints(BaseCallback):
-        """Atomic checkpoints (model + normalisation), the last ``keep`` kept."""
-
-        def __init__(self, every: int, keep: int = 3) -> None:
-            super().__init__()
-            self.every, self.keep = every, keep
-            self._next = (start_steps // every + 1) * every
-
-        def _on_step(self) -> bool:
-            if self.num_timesteps >= self._next:
-                self._next += self.every
-                save_checkpoint(self.model, norm, run_dir, self.num_timesteps)
-                ckpts = sorted(
-                    (run_dir / "checkpoints").glob("ckpt_*.zip"),
-                    key=lambda p: int(p.stem.split("_")[1]),
-                )
-                for old in ckpts[: -self.keep]:
-                    old.unlink(missing_ok=True)
-                    stats_path(old).unlink(missing_ok=True)
-            return True
-
-    class SaveBestStats(BaseCallback):
-        def _on_step(self) -> bool:
-            save_model_atomic(self.model, run_dir / "best_model.zip", norm)
-            return True
-
-    eval_cb = EvalCallback(
+    plan = plan_run(args)
+    model, venv, eval_env, norm = build(plan)
+    _prepare_folder(plan)
+    config, run_dir, state = plan.config, plan.run_dir, plan.state
+    if state is not None:
+        restore_model_state(model, state)
+    clock = RunClock(run_dir)
+    callback = Training(
+        run_dir,
         eval_env,
-        eval_freq=max(1, config["eval_freq"] // config["n_envs"]),
-        n_eval_episodes=config["eval_episodes"],
-        deterministic=True,
-        verbose=0,
-        best_model_save_path=None,
-        callback_on_new_best=SaveBestStats(),
-        log_path=str(run_dir / "eval"),
+        eval_freq=config["eval_freq"],
+        eval_episodes=config["eval_episodes"],
+        checkpoint_freq=config["checkpoint_freq"],
+        norm=norm,
+        evaluations=EvaluationHistory() if state is None else state.evaluations,
+        next_eval=config["eval_freq"] if state is None else state.next_eval,
+        next_checkpoint=config["checkpoint_freq"] if state is None else state.next_checkpoint,
+        clock=clock,
     )
-    callbacks = CallbackList([MilliGaitLogger(), Checkpoints(config["checkpoint_freq"]), eval_cb])
-    t0 = time.perf_counter()
-    status = "finished"
+    start_steps = int(model.num_timesteps)
+    remaining = int(config["total_timesteps"]) - start_steps
     print(f"run folder: {run_dir}")
     print(
         f"training {config['algo']} on {config['env_id']} with {config['n_envs']} lanes for "
-        f"{remaining} steps (from {start_steps}); training seeds from {config['train_seed']}, "
-        f"evaluation seeds from {config['eval_seed_base']}"
+        f"{remaining} steps (from {start_steps}"
+        + ("" if plan.resume_from is None else f", resumed from {plan.resume_from.name}")
+        + f"); training seeds from {config['train_seed']:,}; {seeds.describe()}"
     )
-    try:
-        model.learn(
-            total_timesteps=remaining,
-            callback=callbacks,
-            reset_num_timesteps=resume_from is None,
-            progress_bar=args.progress,
-            tb_log_name="tb",
-        )
-    except KeyboardInterrupt:
-        status = "interrupted"
-        path = save_checkpoint(model, norm, run_dir, model.num_timesteps)
-        print(
-            f"\ninterrupted: checkpoint saved to {path}; continue with "
-            f"python train.py --resume {run_dir}",
-            file=sys.stderr,
-        )
-    seconds = time.perf_counter() - t0
+    model.learn(
+        total_timesteps=remaining,
+        callback=callback,
+        reset_num_timesteps=plan.resume_from is None,
+        progress_bar=args.progress,
+        tb_log_name="tb",
+    )
+    status = "interrupted" if callback.interrupted else "finished"
+    if callback.last_checkpoint_step != model.num_timesteps:
+        # the end of training is a rollout boundary (exact); an interruption is not
+        path = callback.checkpoint(exact=not callback.interrupted)
+        if callback.interrupted:
+            print(
+                f"\ninterrupted: checkpoint saved to {path}; continue with "
+                f"python train.py --resume {run_dir}",
+                file=sys.stderr,
+            )
     if status == "finished":
         save_model_atomic(model, run_dir / "model.zip", norm)
-        if not (run_dir / "best_model.zip").exists():
-            save_model_atomic(model, run_dir / "best_model.zip", norm)
-    previous = {}
-    if (run_dir / "summary.json").is_file():
-        previous = json.loads((run_dir / "summary.json").read_text())
+        if callback.evaluations.best_step is None:
+            from milligym.training.checkpoints import save_best
+
+            save_best(model, norm, run_dir, model.num_timesteps)
+    history = callback.evaluations
     summary = {
         "status": status,
         "algo": config["algo"],
         "timesteps": int(model.num_timesteps),
-        "wall_time_s": seconds + previous.get("wall_time_s", 0.0) * (resume_from is not None),
-        "this_session_s": seconds,
-        "steps_per_second": (model.num_timesteps - start_steps) / max(seconds, 1e-9),
-        "best_eval_return": float(eval_cb.best_mean_reward),
-        "last_eval_return": float(eval_cb.last_mean_reward),
-        "resumed_from": str(resume_from) if resume_from else None,
+        "wall_time_s": clock.total_s,
+        "this_session_s": clock.session_s,
+        "sessions": len(clock.sessions),
+        "steps_per_second": (model.num_timesteps - start_steps) / max(clock.session_s, 1e-9),
+        "best_eval_return": history.best_mean,
+        "best_eval_step": history.best_step,
+        "last_eval_return": float(np.mean(history.results[-1])) if history.results else None,
+        "evaluations": len(history.timesteps),
+        "resumed_from": str(plan.resume_from) if plan.resume_from else None,
     }
+    clock.record()
     atomic_write_json(run_dir / "summary.json", summary)
     print(json.dumps(summary, indent=2))
     venv.close()
@@ -333,13 +301,10 @@ def train(args: Args) -> Path:
 
 
 def initial_action(venv, which: str):
-    """The normalised action of the robot's optimal running / hopping excitation."""
-    from stable_baselines3.common.vec_env import VecEnvWrapper
+    """The env action of the robot's optimal running / hopping excitation."""
+    from milligym.training.callbacks import adapter_of
 
-    inner = venv
-    while isinstance(inner, VecEnvWrapper):
-        inner = inner.venv
-    task = getattr(inner, "task", None)
+    task = getattr(adapter_of(venv), "task", None)
     if task is None or which == "none":
         return None
     from milligym.analysis.gait_map import optimal_excitations
@@ -378,10 +343,6 @@ def initialise_policy_mean(model, venv, which: str) -> None:
         head.bias.copy_(torch.as_tensor(target, dtype=head.bias.dtype))
 
 
-def save_checkpoint(model, norm, run_dir: Path, steps: int) -> Path:
-    return save_model_atomic(model, run_dir / "checkpoints" / f"ckpt_{int(steps)}.zip", norm)
-
-
 def main(argv: list[str] | None = None) -> int:
     from milligym.training.args import parse_args
 
@@ -394,4 +355,7 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-__all__ = ["Args", "asdict", "main", "train"]
+if __name__ == "__main__":
+    raise SystemExit(main())
+
+__all__ = ["Args", "main", "plan_run", "train"]

@@ -66,9 +66,7 @@ def test_extension_bad_input():
 
 
 # --------------------------------------------------------------- calibrated multi-leg robots
-@pytest.mark.parametrize(
-    ("name", "mass_g", "n_pzt"), [("hexapod", 1.2, 3), ("quadruped", 0.8, 2)]
-)
+@pytest.mark.parametrize(("name", "mass_g", "n_pzt"), [("hexapod", 1.2, 3), ("quadruped", 0.8, 2)])
 def test_multi_leg_presets_are_their_shipped_fits(name, mass_g, n_pzt):
     import json
     from pathlib import Path
@@ -78,8 +76,9 @@ def test_multi_leg_presets_are_their_shipped_fits(name, mass_g, n_pzt):
     robot = get_robot(name)
     assert robot.mass_kg == pytest.approx(mass_g * 1e-3) and robot.n_pzt == n_pzt
     fit = json.loads(
-        (Path(__file__).resolve().parents[2] / "docs" / "calibration" / f"fit_{name}.json")
-        .read_text()
+        (
+            Path(__file__).resolve().parents[2] / "docs" / "calibration" / f"fit_{name}.json"
+        ).read_text()
     )
     family = FAMILIES[name][0]
     refit = family(**fit["parameters"])

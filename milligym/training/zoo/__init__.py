@@ -21,6 +21,11 @@ def zoo_hyperparams(algo: str) -> dict:
         "n_envs": config["n_envs"],
         "normalize": bool(config["normalize"]),
     }
+    if config.get("action_grid") is not None:
+        # the same discrete drive grid train.py uses (see milligym/training/grid.py)
+        entry["env_wrapper"] = [
+            {"milligym.envs.wrappers.DriveGridActions": {"shape": list(config["action_grid"])}}
+        ]
     for key, value in config["kwargs"].items():
         if key == "policy_kwargs":
             args = ", ".join(f"{k}={v!r}" for k, v in value.items())

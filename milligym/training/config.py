@@ -1,0 +1,179 @@
+"""A run's configuration: resolved from the command line and the hyperparameter files,
+checked completely before any folder is created, and compared on resume.
+
+Everything that can be wrong with a command line is found here or while the environments
+and the model are built in memory (:func:`milligym.training.run.train` does both before
+it creates the run folder), so a failed start leaves nothing behind.
+"""
+
+from __future__ import annotations
+
+import inspect
+import json
+import platform
+from pathlib import Path
+from typing import Any
+
+from milligym import seeds
+from milligym._cli import parse_key_values
+from milligym._version import __version__
+from milligym.training.args import Args
+
+HYPERPARAM_DIR = Path(__file__).with_name("hyperparams")
+#: options that define a run; a resume must not change them (it would not be the same run)
+RESUME_FIXED = (
+    "algo",
+    "env_id",
+    "env_kwargs",
+    "n_envs",
+    "seed",
+    "device",
+    "normalize",
+    "eval_freq",
+    "eval_episodes",
+    "checkpoint_freq",
+    "init_action",
+    "hp",
+)
+
+
+def load_hyperparams(algo: str) -> dict:
+    path = HYPERPARAM_DIR / f"{algo}.json"
+    if not path.is_file():
+        raise ValueError(f"no hyperparameter file for {algo!r} ({path})")
+    return json.loads(path.read_text())
+
+
+def algo_class(algo: str):
+    from milligym.agents.sb3_policy import algorithm_class
+
+    return algorithm_class(algo)
+
+
+def is_milligait(env_id: str) -> bool:
+    import gymnasium as gym
+
+    import milligym  # noqa: F401  (registration)
+
+    try:
+        spec = gym.spec(env_id)
+    except gym.error.Error as error:
+        raise ValueError(f"env id {env_id!r} is not registered: {error}") from None
+    return str(spec.entry_point).startswith("milligym.")
+
+
+def check_hyperparams(algo: str, kwargs: dict) -> None:
+    """Refuse hyperparameters the algorithm does not take (values are checked when the
+    model is built)."""
+    cls = algo_class(algo)
+    params = inspect.signature(cls.__init__).parameters
+    allowed = sorted(p for p in params if p not in ("self", "policy", "env", "kwargs", "args"))
+    unknown = sorted(set(kwargs) - set(allowed))
+    if unknown:
+        raise ValueError(
+            f"--hp: {', '.join(unknown)} is not a hyperparameter of {cls.__name__}; "
+            f"allowed: {', '.join(allowed)}"
+        )
+
+
+def resolve(args: Args) -> dict:
+    """The full configuration of a new run (every option checked)."""
+    if args.device not in ("cpu", "auto") and not args.device.startswith("cuda"):
+        raise ValueError(f"--device must be cpu, auto or cuda[:N], got {args.device!r}")
+    for name in ("n_envs", "total_timesteps", "eval_freq"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            raise ValueError(f"--{name.replace('_', '-')} must be a positive integer, got {value}")
+    if not 0 <= args.seed <= seeds.MAX_TRAIN_SEED:
+        raise ValueError(f"--seed must be in 0..{seeds.MAX_TRAIN_SEED}, got {args.seed}")
+    if args.init_action not in ("run", "hop", "none"):
+        raise ValueError(f"--init-action must be run, hop or none, got {args.init_action!r}")
+    if not 1 <= args.eval_episodes <= seeds.MAX_EVAL_EPISODES:
+        raise ValueError(
+            f"--eval-episodes must be in 1..{seeds.MAX_EVAL_EPISODES}, got {args.eval_episodes}"
+        )
+    if args.checkpoint_freq < 1:
+        raise ValueError(
+            f"--checkpoint-freq must be a positive integer, got {args.checkpoint_freq}"
+        )
+    hp = load_hyperparams(args.algo)
+    overrides = parse_key_values(args.hp, "--hp")
+    check_hyperparams(args.algo, overrides)
+    env_kwargs = parse_key_values(args.env_kwargs, "--env-kwargs")
+    if is_milligait(args.env_id):
+        from milligym.envs.options import split_env_kwargs
+
+        split_env_kwargs(args.env_id, env_kwargs)
+    n_envs = args.n_envs or hp["n_envs"]
+    if n_envs >= seeds.TRAIN_SEED_STRIDE:
+        raise ValueError(f"--n-envs must be below {seeds.TRAIN_SEED_STRIDE}, got {n_envs}")
+    return {
+        "algo": args.algo,
+        "env_id": args.env_id,
+        "env_kwargs": env_kwargs,
+        "n_envs": n_envs,
+        "total_timesteps": args.total_timesteps or hp["total_timesteps"],
+        "seed": args.seed,
+        "device": args.device,
+        "normalize": hp["normalize"] if args.normalize is None else args.normalize,
+        "eval_freq": args.eval_freq or hp["eval_freq"],
+        "eval_episodes": args.eval_episodes,
+        "checkpoint_freq": args.checkpoint_freq,
+        "init_action": args.init_action,
+        "policy": hp["policy"],
+        "action_grid": hp.get("action_grid"),
+        "hyperparams": {**hp["kwargs"], **overrides},
+        "hp_overrides": overrides,
+        "train_seed": seeds.training_seed(args.seed),
+        "eval_seed_base": seeds.EVAL_SEED_BASE,
+        "held_out_seed_base": seeds.HELD_OUT_SEED_BASE,
+        "versions": versions(),
+    }
+
+
+def check_resume_options(args: Args, saved: dict) -> None:
+    """Refuse options given with ``--resume`` that would make it a different run."""
+    fresh = None
+    for name in RESUME_FIXED:
+        if name not in args.given:
+            continue
+        if fresh is None:
+            fresh = resolve_for_compare(args, saved)
+        if fresh[name] != _saved_value(saved, name):
+            raise ValueError(
+                f"--{name.replace('_', '-')} cannot change when resuming (the run was started "
+                f"with {_saved_value(saved, name)!r}, given {fresh[name]!r}); start a new run "
+                "with --run-name to train differently"
+            )
+
+
+def resolve_for_compare(args: Args, saved: dict) -> dict:
+    hp = load_hyperparams(saved["algo"])
+    return {
+        "algo": args.algo,
+        "env_id": args.env_id,
+        "env_kwargs": parse_key_values(args.env_kwargs, "--env-kwargs"),
+        "n_envs": args.n_envs or hp["n_envs"],
+        "seed": args.seed,
+        "device": args.device,
+        "normalize": hp["normalize"] if args.normalize is None else args.normalize,
+        "eval_freq": args.eval_freq or hp["eval_freq"],
+        "eval_episodes": args.eval_episodes,
+        "checkpoint_freq": args.checkpoint_freq,
+        "init_action": args.init_action,
+        "hp": parse_key_values(args.hp, "--hp"),
+    }
+
+
+def _saved_value(saved: dict, name: str) -> Any:
+    return saved.get("hp_overrides", {}) if name == "hp" else saved.get(name)
+
+
+def versions() -> dict:
+    out = {"milligym": __version__, "python": platform.python_version()}
+    for name in ("stable_baselines3", "sb3_contrib", "torch", "gymnasium", "numpy", "numba"):
+        try:
+            out[name] = __import__(name).__version__
+        except ImportError:
+            pass
+    return out
