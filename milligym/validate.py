@@ -7,44 +7,11 @@ validate`` keep working; ``python -m milligym.validation`` is the same command.
 
 from __future__ import annotations
 
-from milligym.validation import (
-    REASONS,
-    VALIDATORS,
-    Check,
-    Context,
-    Ensemble,
-    Figure,
-    Integrity,
-    Section,
-    Settings,
-    default_robots,
-    number_check,
-    point_duration,
-    range_check,
-    run_lanes,
-    run_validation,
-)
+from milligym.validation import *  # noqa: F403
+from milligym.validation import __all__ as _package_names
 from milligym.validation.__main__ import build_parser, main
 
-__all__ = [
-    "REASONS",
-    "VALIDATORS",
-    "Check",
-    "Context",
-    "Ensemble",
-    "Figure",
-    "Integrity",
-    "Section",
-    "Settings",
-    "build_parser",
-    "default_robots",
-    "main",
-    "number_check",
-    "point_duration",
-    "range_check",
-    "run_lanes",
-    "run_validation",
-]
+__all__ = [*_package_names, "build_parser", "main"]
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -12,7 +12,6 @@ import inspect
 import json
 import platform
 from pathlib import Path
-from typing import Any
 
 from milligym import seeds
 from milligym._cli import parse_key_values
@@ -20,21 +19,22 @@ from milligym._version import __version__
 from milligym.training.args import Args
 
 HYPERPARAM_DIR = Path(__file__).with_name("hyperparams")
-#: options that define a run; a resume must not change them (it would not be the same run)
-RESUME_FIXED = (
-    "algo",
-    "env_id",
-    "env_kwargs",
-    "n_envs",
-    "seed",
-    "device",
-    "normalize",
-    "eval_freq",
-    "eval_episodes",
-    "checkpoint_freq",
-    "init_action",
-    "hp",
-)
+#: options that define a run (Args field -> configuration key); a resume must not change
+#: them (it would not be the same run)
+RESUME_FIXED = {
+    "algo": "algo",
+    "env_id": "env_id",
+    "env_kwargs": "env_kwargs",
+    "n_envs": "n_envs",
+    "seed": "seed",
+    "device": "device",
+    "normalize": "normalize",
+    "eval_freq": "eval_freq",
+    "eval_episodes": "eval_episodes",
+    "checkpoint_freq": "checkpoint_freq",
+    "init_action": "init_action",
+    "hp": "hp_overrides",
+}
 
 
 def load_hyperparams(algo: str) -> dict:
@@ -97,33 +97,22 @@ def resolve(args: Args) -> dict:
             f"--checkpoint-freq must be a positive integer, got {args.checkpoint_freq}"
         )
     hp = load_hyperparams(args.algo)
-    overrides = parse_key_values(args.hp, "--hp")
-    check_hyperparams(args.algo, overrides)
-    env_kwargs = parse_key_values(args.env_kwargs, "--env-kwargs")
+    options = run_options(args, hp)
+    check_hyperparams(args.algo, options["hp_overrides"])
     if is_milligait(args.env_id):
         from milligym.envs.options import split_env_kwargs
 
-        split_env_kwargs(args.env_id, env_kwargs)
-    n_envs = args.n_envs or hp["n_envs"]
-    if n_envs >= seeds.TRAIN_SEED_STRIDE:
-        raise ValueError(f"--n-envs must be below {seeds.TRAIN_SEED_STRIDE}, got {n_envs}")
+        split_env_kwargs(args.env_id, options["env_kwargs"])
+    if options["n_envs"] >= seeds.TRAIN_SEED_STRIDE:
+        raise ValueError(
+            f"--n-envs must be below {seeds.TRAIN_SEED_STRIDE}, got {options['n_envs']}"
+        )
     return {
-        "algo": args.algo,
-        "env_id": args.env_id,
-        "env_kwargs": env_kwargs,
-        "n_envs": n_envs,
+        **options,
         "total_timesteps": args.total_timesteps or hp["total_timesteps"],
-        "seed": args.seed,
-        "device": args.device,
-        "normalize": hp["normalize"] if args.normalize is None else args.normalize,
-        "eval_freq": args.eval_freq or hp["eval_freq"],
-        "eval_episodes": args.eval_episodes,
-        "checkpoint_freq": args.checkpoint_freq,
-        "init_action": args.init_action,
         "policy": hp["policy"],
         "action_grid": hp.get("action_grid"),
-        "hyperparams": {**hp["kwargs"], **overrides},
-        "hp_overrides": overrides,
+        "hyperparams": {**hp["kwargs"], **options["hp_overrides"]},
         "train_seed": seeds.training_seed(args.seed),
         "eval_seed_base": seeds.EVAL_SEED_BASE,
         "held_out_seed_base": seeds.HELD_OUT_SEED_BASE,
@@ -131,24 +120,9 @@ def resolve(args: Args) -> dict:
     }
 
 
-def check_resume_options(args: Args, saved: dict) -> None:
-    """Refuse options given with ``--resume`` that would make it a different run."""
-    fresh = None
-    for name in RESUME_FIXED:
-        if name not in args.given:
-            continue
-        if fresh is None:
-            fresh = resolve_for_compare(args, saved)
-        if fresh[name] != _saved_value(saved, name):
-            raise ValueError(
-                f"--{name.replace('_', '-')} cannot change when resuming (the run was started "
-                f"with {_saved_value(saved, name)!r}, given {fresh[name]!r}); start a new run "
-                "with --run-name to train differently"
-            )
-
-
-def resolve_for_compare(args: Args, saved: dict) -> dict:
-    hp = load_hyperparams(saved["algo"])
+def run_options(args: Args, hp: dict) -> dict:
+    """The options that define a run (:data:`RESUME_FIXED`), resolved against the
+    algorithm's hyperparameter file ``hp``."""
     return {
         "algo": args.algo,
         "env_id": args.env_id,
@@ -161,12 +135,24 @@ def resolve_for_compare(args: Args, saved: dict) -> dict:
         "eval_episodes": args.eval_episodes,
         "checkpoint_freq": args.checkpoint_freq,
         "init_action": args.init_action,
-        "hp": parse_key_values(args.hp, "--hp"),
+        "hp_overrides": parse_key_values(args.hp, "--hp"),
     }
 
 
-def _saved_value(saved: dict, name: str) -> Any:
-    return saved.get("hp_overrides", {}) if name == "hp" else saved.get(name)
+def check_resume_options(args: Args, saved: dict) -> None:
+    """Refuse options given with ``--resume`` that would make it a different run."""
+    given = [name for name in RESUME_FIXED if name in args.given]
+    if not given:
+        return
+    fresh = run_options(args, load_hyperparams(saved["algo"]))
+    for name in given:
+        key = RESUME_FIXED[name]
+        if fresh[key] != saved.get(key):
+            raise ValueError(
+                f"--{name.replace('_', '-')} cannot change when resuming (the run was started "
+                f"with {saved.get(key)!r}, given {fresh[key]!r}); start a new run with "
+                "--run-name to train differently"
+            )
 
 
 def versions() -> dict:
