@@ -83,10 +83,6 @@ G_START, G_HEIGHT = 0, 1
 GL_NSEG = 0
 GL_SURF = 1  # surface of segment k at 1 + k
 
-# per-lane workspace rows (N, NWORK, max(D, 4)) float and (N, NCWORK, D) complex
-NWORK = 15 + 3 * 4 + 4  # 15 vectors, 3 x MAX_FN event rows, 2 RK4 rows, 2 root rows
-NCWORK = 3 + 4  # amplitudes, MAX_FN coefficient rows, 2 energy rows
-
 FLIGHT, STICK, SLIP, WALL = 0, 1, 2, 3
 PHASE_WALL = 2  # phase table of the foot pinned against a face
 PHASE_SLIP0 = 3  # slip on surface s with sign +1 / -1: PHASE_SLIP0 + 2 s + {0, 1}
@@ -102,7 +98,40 @@ EV_CONE_NEG = 5  # mu Fz + Fy reaches 0 -> slip forward
 EV_SLIP_STOP = 6
 EV_RELEASE = 7  # a foot pressed against a face: the face force turns tensile
 EV_OVER = 8  # a foot pressed against a face reaches the top of the face
-MAX_FN = 4
+MAX_FN = 4  # event functions of one phase at most (flight: touchdown, ahead, behind)
+
+# per-lane float workspace rows (N, NWORK, max(D, 4)); every row is a length-D vector
+# unless noted. Vectors of one phase piece:
+W_W0 = 0  # internal state w at the piece start
+W_WEQ = W_W0 + 1  # equilibrium of the phase
+W_W = W_WEQ + 1  # w at a phase time (scratch; the piece end)
+W_WD = W_W + 1  # w' there
+W_WD0 = W_WD + 1  # w' at the piece start
+W_WDD0 = W_WD0 + 1  # w'' at the piece start
+W_BUF = W_WDD0 + 1  # scratch (contact-force rates, RK4 bisection)
+W_BUF2 = W_BUF + 1  # scratch
+W_K1 = W_BUF2 + 1  # RK4 stages k1..k4
+W_K2 = W_K1 + 1
+W_K3 = W_K2 + 1
+W_K4 = W_K3 + 1
+W_TMP = W_K4 + 1  # scratch (RK4 stage argument, contact-force rates)
+W_WNEW = W_TMP + 1  # RK4: w at the step end
+W_BODY0 = W_WNEW + 1  # body (y, z, vy, vz) at the piece start (4 entries)
+# event functions F_k = poly_k(t) + lw_k . w(t) + ld_k . w'(t), k < MAX_FN:
+W_CPOLY = W_BODY0 + 1  # MAX_FN rows: polynomial coefficients c0, c1, c2 (3 entries)
+W_LW = W_CPOLY + MAX_FN  # MAX_FN rows: weights of w
+W_LD = W_LW + MAX_FN  # MAX_FN rows: weights of w'
+W_PREV_VAL = W_LD + MAX_FN  # RK4: value of each event function at the last step end
+W_VAL_TOL = W_PREV_VAL + 1  # RK4: round-off tolerance of each value
+W_ROOT_MAG = W_VAL_TOL + 1  # root search: weight_j |C_j| (one entry per modal term)
+W_ROOT_ABS_LAM = W_ROOT_MAG + 1  # root search: |lambda_j|
+NWORK = W_ROOT_ABS_LAM + 1
+# per-lane complex workspace rows (N, NCWORK, max(D, 4)), one entry per modal term j
+WC_AMP = 0  # modal amplitudes a = vinv (w0 - weq)
+WC_COEF = WC_AMP + 1  # MAX_FN rows: modal coefficients C_j of each event function
+WC_CA = WC_COEF + MAX_FN  # energy integrals: coefficients of the first factor
+WC_CB = WC_CA + 1  # energy integrals: coefficients of the second factor
+NCWORK = WC_CB + 1
 
 # status codes
 OK = 0
@@ -1208,28 +1237,28 @@ def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc
     rec_dt = opts[O_REC_DT]
     recording = rec.shape[0] > 0 and rec_dt > 0.0
     # workspace views
-    w0 = ws[0]
-    weq = ws[1]
-    w = ws[2]
-    wd = ws[3]
-    wd0 = ws[4]
-    wdd0 = ws[5]
-    buf = ws[6]
-    buf2 = ws[7]
-    k1 = ws[8]
-    k2 = ws[9]
-    k3 = ws[10]
-    k4 = ws[11]
-    tmp = ws[12]
-    wnew = ws[13]
-    body0 = ws[14]
-    cpoly = ws[15 : 15 + MAX_FN, :3]
-    lw = ws[15 + MAX_FN : 15 + 2 * MAX_FN]
-    ld = ws[15 + 2 * MAX_FN : 15 + 3 * MAX_FN]
-    a = wc[0]
-    coef = wc[1 : 1 + MAX_FN]
-    ca = wc[1 + MAX_FN]
-    cb = wc[2 + MAX_FN]
+    w0 = ws[W_W0]
+    weq = ws[W_WEQ]
+    w = ws[W_W]
+    wd = ws[W_WD]
+    wd0 = ws[W_WD0]
+    wdd0 = ws[W_WDD0]
+    buf = ws[W_BUF]
+    buf2 = ws[W_BUF2]
+    k1 = ws[W_K1]
+    k2 = ws[W_K2]
+    k3 = ws[W_K3]
+    k4 = ws[W_K4]
+    tmp = ws[W_TMP]
+    wnew = ws[W_WNEW]
+    body0 = ws[W_BODY0]
+    cpoly = ws[W_CPOLY : W_CPOLY + MAX_FN, :3]
+    lw = ws[W_LW : W_LW + MAX_FN]
+    ld = ws[W_LD : W_LD + MAX_FN]
+    a = wc[WC_AMP]
+    coef = wc[WC_COEF : WC_COEF + MAX_FN]
+    ca = wc[WC_CA]
+    cb = wc[WC_CB]
     n_events = 0
     g = tb.scalars[i, T_GRAVITY]
     # events at one and the same instant: after a few, searches start 1 ps later so
@@ -1275,8 +1304,8 @@ def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc
                     tb.phases[i, p, PH_WEIGHT],
                     nt,
                     t_event,
-                    ws[17 + 3 * MAX_FN],
-                    ws[18 + 3 * MAX_FN],
+                    ws[W_ROOT_MAG],
+                    ws[W_ROOT_ABS_LAM],
                     t_begin,
                 )
                 stats[i, S_ROOT_ITERATIONS] += n_eval
@@ -1327,8 +1356,8 @@ def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc
             for r in range(d):
                 w[r] = w0[r]
             tau = 0.0
-            prev_val = ws[15 + 3 * MAX_FN]
-            val_tol = ws[16 + 3 * MAX_FN]
+            prev_val = ws[W_PREV_VAL]
+            val_tol = ws[W_VAL_TOL]
             for k in range(nfn):
                 prev_val[k] = _event_value(k, cpoly, lw, ld, d, 0.0, w0, wd0)
                 mag = abs(cpoly[k, 0])
@@ -1625,7 +1654,7 @@ def _advance_lane(
         stats[i, S_SWITCHES] += 1.0
         x[i, X_VCMD] = level
         st = _resolve_contact(
-            tb, gr, x, ix, i, n, d, level, ws[2], ws[6], ws[7], ws[12], stats, EV_NONE
+            tb, gr, x, ix, i, n, d, level, ws[W_W], ws[W_BUF], ws[W_BUF2], ws[W_TMP], stats, EV_NONE
         )
         if st != OK:
             status[i] = st
@@ -1656,7 +1685,7 @@ def _advance_lane(
         theta = 0.0 if up else math.pi
         old = x[i, X_VCMD]
         new = volt_v if up else -volt_v
-        at_rest = _leg_at_rest(tb, gr, x, ix, i, n, d, old, ws[2], ws[6])
+        at_rest = _leg_at_rest(tb, gr, x, ix, i, n, d, old, ws[W_W], ws[W_BUF])
         if up:
             stats[i, S_UP] += 1.0
             if at_rest:
@@ -1670,7 +1699,7 @@ def _advance_lane(
         stats[i, S_SWITCHES] += 1.0
         x[i, X_VCMD] = new
         st = _resolve_contact(
-            tb, gr, x, ix, i, n, d, new, ws[2], ws[6], ws[7], ws[12], stats, EV_NONE
+            tb, gr, x, ix, i, n, d, new, ws[W_W], ws[W_BUF], ws[W_BUF2], ws[W_TMP], stats, EV_NONE
         )
         if st != OK:
             status[i] = st
