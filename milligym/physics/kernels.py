@@ -1128,20 +1128,34 @@ def _note_heights(tb, gr, x, ix, i, n, stats):
         x[i, X_CYC_FOOT] = foot
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _flight_extrema(tb, gr, ix, i, n, p, d, nt, weq, a, body0, length, w, wd, x, stats):
-    """CoM apex (exact) and foot clearance (Newton from the apex) inside a flight piece."""
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _flight_apex(tb, gr, ix, i, body0, length, x, stats):
+    """CoM apex of the ballistic parabola inside a flight piece of ``length`` (s), noted in
+    the statistics; returns (apex inside the piece, apex time, apex height above the
+    ground under the foot)."""
     g = tb.scalars[i, T_GRAVITY]
     h = gr.profile[i, G_HEIGHT, ix[i, I_SEG]]
     vz0 = body0[3]
     t_apex = vz0 / g if g > 0.0 else 0.0
     if t_apex <= 0.0 or t_apex >= length:
-        return
+        return False, t_apex, 0.0
     com = body0[1] + vz0 * t_apex - 0.5 * g * t_apex * t_apex - h
     if com > stats[i, S_COM_MAX]:
         stats[i, S_COM_MAX] = com
     if com > x[i, X_CYC_APEX]:
         x[i, X_CYC_APEX] = com
+    return True, t_apex, com
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _flight_extrema(tb, gr, ix, i, n, p, d, nt, weq, a, body0, length, w, wd, x, stats):
+    """CoM apex (exact) and foot clearance (Newton from the apex) inside a flight piece."""
+    inside, t_apex, com = _flight_apex(tb, gr, ix, i, body0, length, x, stats)
+    if not inside:
+        return
+    g = tb.scalars[i, T_GRAVITY]
+    h = gr.profile[i, G_HEIGHT, ix[i, I_SEG]]
+    vz0 = body0[3]
     # foot height f(t) = z(t) - h - ez.q(t); Newton on f'(t) = 0 from the CoM apex, unless
     # an upper bound (apex - ez.q_eq + oscillation envelope) cannot beat the cycle maximum
     bound = com
@@ -1225,20 +1239,141 @@ def _rk4_step(tb, i, p, d, w, vcmd, hstep, out, k1, k2, k3, k4, tmp):
 
 
 # ----------------------------------------------------------------------------- interval
+# One call of _run_interval advances a lane to the next forcing switch (or the end of the
+# call) as a sequence of phase pieces: each piece starts in a known contact mode, runs
+# to its first event (or the stop time) and ends with the event applied. The piece
+# start, the move to the piece end and the event are shared; the propagation in between
+# is _exact_piece (closed form, rigorous first roots) or _rk4_piece (fixed-step RK4).
+# Inside a piece neither the contact mode nor the drive level changes, so every helper
+# reads them from the lane (_lane_context).
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _lane_context(tb, gr, x, ix, i):
+    """(modes n, internal dimension d, contact mode, slip sign, segment, stance friction
+    of the segment, drive level in V) of lane i."""
+    seg = ix[i, I_SEG]
+    return (
+        tb.counts[i, C_NMODES],
+        tb.counts[i, C_DIM],
+        ix[i, I_MODE],
+        ix[i, I_SLIP],
+        seg,
+        tb.surfaces[i, SF_MU, gr.layout[i, GL_SURF + seg]],
+        x[i, X_VCMD],
+    )
+
+
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc, kinds):
-    """Advance lane i to t_stop under the constant command x[VCMD]; returns status."""
-    n = tb.counts[i, C_NMODES]
-    d = tb.counts[i, C_DIM]
-    vcmd = x[i, X_VCMD]
-    use_rk4 = opts[O_INTEGRATOR] > 0.5
-    max_events = int(opts[O_MAX_EVENTS])
-    diag = opts[O_DIAGNOSTICS] > 0.5
-    rec_dt = opts[O_REC_DT]
-    recording = rec.shape[0] > 0 and rec_dt > 0.0
-    # workspace views
+def _start_piece(tb, gr, x, ix, i, p, ws, wc, kinds):
+    """Rates, body, event functions and modal amplitudes at the start of a piece in
+    phase p; returns (number of event functions, number of modal terms)."""
+    n, d, mode, slip, seg, mu, vcmd = _lane_context(tb, gr, x, ix, i)
+    w0 = ws[W_W0]
+    wd0 = ws[W_WD0]
+    body0 = ws[W_BODY0]
+    cpoly = ws[W_CPOLY : W_CPOLY + MAX_FN, :3]
+    lw = ws[W_LW : W_LW + MAX_FN]
+    ld = ws[W_LD : W_LD + MAX_FN]
+    _pack_w(x, i, n, d, w0)
+    _rhs(tb, i, p, d, w0, vcmd, wd0)
+    _amul(tb, i, p, d, wd0, ws[W_WDD0])
+    body0[0] = x[i, X_Y]
+    body0[1] = x[i, X_Z]
+    body0[2] = x[i, X_VY]
+    body0[3] = x[i, X_VZ]
+    nfn = _setup_events(tb, gr, x, ix, i, n, d, mode, slip, mu, kinds, cpoly, lw, ld)
+    nt = _phase_setup(tb, i, p, d, w0, vcmd, ws[W_WEQ], wc[WC_AMP])
+    return nfn, nt
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sample_at(tb, gr, x, ix, i, ws, w, wd, tau, t_abs, rec, stats):
+    """Write the dense sample at phase time tau (s) of the current piece, internal state
+    w and rate wd there, absolute time t_abs (s)."""
+    n, d, mode, slip, seg, mu, vcmd = _lane_context(tb, gr, x, ix, i)
+    _unpack_w(x, i, n, d, w, vcmd)
+    _body_at(tb, gr, x, ix, i, n, mode, slip, ws[W_BODY0], ws[W_W0], w, wd, tau, mu)
+    x[i, X_T] = t_abs
+    _record_sample(tb, gr, x, ix, i, n, rec, stats)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _exact_piece(tb, gr, x, ix, i, p, nfn, nt, horizon, t_begin, stats, rec, opts, ws, wc, kinds):
+    """Closed-form piece of at most ``horizon`` (s) in phase p: first root of every event
+    function, dense samples, flight extrema and (diagnostics) the energy integrals.
+    Leaves w, w' at the piece end in ws[W_W], ws[W_WD]; returns (piece length (s), event
+    kind or EV_NONE, status)."""
+    n, d, mode, slip, seg, mu, vcmd = _lane_context(tb, gr, x, ix, i)
+    t_now = x[i, X_T]
     w0 = ws[W_W0]
     weq = ws[W_WEQ]
+    w = ws[W_W]
+    wd = ws[W_WD]
+    body0 = ws[W_BODY0]
+    cpoly = ws[W_CPOLY : W_CPOLY + MAX_FN, :3]
+    lw = ws[W_LW : W_LW + MAX_FN]
+    ld = ws[W_LD : W_LD + MAX_FN]
+    a = wc[WC_AMP]
+    coef = wc[WC_COEF : WC_COEF + MAX_FN]
+    t_event = horizon
+    kind = EV_NONE
+    _event_coefficients(
+        tb, i, p, d, nt, nfn, cpoly, lw, ld, weq, a, w0, ws[W_WD0], ws[W_WDD0], coef
+    )
+    lam_row = tb.eigen[i, p, EG_LAM]
+    wt_row = tb.phases[i, p, PH_WEIGHT]
+    mag_row = ws[W_ROOT_MAG]
+    abs_lam = ws[W_ROOT_ABS_LAM]
+    for k in range(nfn):
+        root, n_eval = _first_root(
+            cpoly[k, 0],
+            cpoly[k, 1],
+            cpoly[k, 2],
+            coef,
+            k,
+            lam_row,
+            wt_row,
+            nt,
+            t_event,
+            mag_row,
+            abs_lam,
+            t_begin,
+        )
+        stats[i, S_ROOT_ITERATIONS] += n_eval
+        if root == -2.0:
+            return t_event, kind, ERR_ROOT
+        if root >= 0.0 and (kind == EV_NONE or root < t_event):
+            t_event = root
+            kind = kinds[k]
+    # dense samples inside the piece
+    rec_dt = opts[O_REC_DT]
+    if rec.shape[0] > 0 and rec_dt > 0.0:
+        t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
+        while t_s <= t_now + t_event and stats[i, S_REC] < rec.shape[0]:
+            tau = max(t_s - t_now, 0.0)
+            _w_at(tb, i, p, d, nt, weq, a, tau, w, wd)
+            _sample_at(tb, gr, x, ix, i, ws, w, wd, tau, t_now + tau, rec, stats)
+            t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
+    if mode == FLIGHT:
+        _flight_extrema(tb, gr, ix, i, n, p, d, nt, weq, a, body0, t_event, w, wd, x, stats)
+    if opts[O_DIAGNOSTICS] > 0.5:
+        ca = wc[WC_CA]
+        cb = wc[WC_CB]
+        _piece_energy(
+            tb, i, p, n, d, nt, mode, slip, mu, weq, a, w0, vcmd, body0, t_event, ca, cb, stats, x
+        )
+    _w_at(tb, i, p, d, nt, weq, a, t_event, w, wd)
+    return t_event, kind, OK
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _rk4_piece(tb, gr, x, ix, i, p, nfn, horizon, t_begin, stats, rec, opts, ws, kinds):
+    """Fixed-step RK4 piece of at most ``horizon`` (s) in phase p, steps aligned to the
+    horizon, the first sign change of any event function located by bisection. Leaves
+    w, w' at the piece end in ws[W_W], ws[W_WD]; returns (piece length (s), event kind
+    or EV_NONE)."""
+    n, d, mode, slip, seg, mu, vcmd = _lane_context(tb, gr, x, ix, i)
+    t_now = x[i, X_T]
+    w0 = ws[W_W0]
     w = ws[W_W]
     wd = ws[W_WD]
     wd0 = ws[W_WD0]
@@ -1255,12 +1390,158 @@ def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc
     cpoly = ws[W_CPOLY : W_CPOLY + MAX_FN, :3]
     lw = ws[W_LW : W_LW + MAX_FN]
     ld = ws[W_LD : W_LD + MAX_FN]
-    a = wc[WC_AMP]
-    coef = wc[WC_COEF : WC_COEF + MAX_FN]
-    ca = wc[WC_CA]
-    cb = wc[WC_CB]
+    prev_val = ws[W_PREV_VAL]
+    val_tol = ws[W_VAL_TOL]
+    rec_dt = opts[O_REC_DT]
+    recording = rec.shape[0] > 0 and rec_dt > 0.0
+    hstep = opts[O_RK4_STEP]
+    t_event = horizon
+    kind = EV_NONE
+    for r in range(d):
+        w[r] = w0[r]
+    tau = 0.0
+    # an event function already at or below zero and falling fires at once
+    for k in range(nfn):
+        prev_val[k] = _event_value(k, cpoly, lw, ld, d, 0.0, w0, wd0)
+        mag = abs(cpoly[k, 0])
+        for r in range(d):
+            mag += abs(lw[k, r] * w0[r]) + abs(ld[k, r] * wd0[r])
+        val_tol[k] = 1e-12 * mag
+        der = cpoly[k, 1]
+        for r in range(d):
+            der += lw[k, r] * wd0[r] + ld[k, r] * wdd0[r]
+        tol0 = 1e-12 * (abs(cpoly[k, 0]) + 1e-30)
+        if t_begin == 0.0 and (prev_val[k] < -tol0 or (prev_val[k] <= tol0 and der < 0.0)):
+            if kind == EV_NONE:
+                kind = kinds[k]
+                t_event = 0.0
+    while kind == EV_NONE and tau < horizon:
+        hs = min(hstep, horizon - tau)
+        if horizon - tau - hs < 1e-3 * hstep:
+            hs = horizon - tau
+        _rk4_step(tb, i, p, d, w, vcmd, hs, wnew, k1, k2, k3, k4, tmp)
+        _rhs(tb, i, p, d, wnew, vcmd, wd)
+        best_theta = hs
+        for k in range(nfn):
+            val = _event_value(k, cpoly, lw, ld, d, tau + hs, wnew, wd)
+            if val <= 0.0 and prev_val[k] >= -val_tol[k]:
+                lo = 0.0
+                hi = hs
+                for _ in range(60):
+                    mid = 0.5 * (lo + hi)
+                    _rk4_step(tb, i, p, d, w, vcmd, mid, tmp, k1, k2, k3, k4, buf)
+                    _rhs(tb, i, p, d, tmp, vcmd, buf2)
+                    if _event_value(k, cpoly, lw, ld, d, tau + mid, tmp, buf2) <= 0.0:
+                        hi = mid
+                    else:
+                        lo = mid
+                if hi < best_theta or kind == EV_NONE:
+                    best_theta = hi
+                    kind = kinds[k]
+            prev_val[k] = val
+        if recording:
+            t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
+            while t_s <= t_now + tau + best_theta and stats[i, S_REC] < rec.shape[0]:
+                sub = max(t_s - t_now - tau, 0.0)
+                _rk4_step(tb, i, p, d, w, vcmd, sub, tmp, k1, k2, k3, k4, buf)
+                _rhs(tb, i, p, d, tmp, vcmd, buf2)
+                _sample_at(
+                    tb, gr, x, ix, i, ws, tmp, buf2, tau + sub, t_now + tau + sub, rec, stats
+                )
+                t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
+        if kind != EV_NONE:
+            _rk4_step(tb, i, p, d, w, vcmd, best_theta, wnew, k1, k2, k3, k4, tmp)
+            tau += best_theta
+            for r in range(d):
+                w[r] = wnew[r]
+            t_event = tau
+            break
+        tau += hs
+        for r in range(d):
+            w[r] = wnew[r]
+        if mode == FLIGHT:
+            _unpack_w(x, i, n, d, w, vcmd)
+            _body_at(tb, gr, x, ix, i, n, mode, slip, body0, w0, w, wd, tau, mu)
+            _note_heights(tb, gr, x, ix, i, n, stats)
+    if kind == EV_NONE:
+        t_event = horizon
+    if mode == FLIGHT:
+        _flight_apex(tb, gr, ix, i, body0, t_event, x, stats)
+    _rhs(tb, i, p, d, w, vcmd, wd)
+    return t_event, kind
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _end_piece(tb, gr, x, ix, i, t_now, t_event, t_stop, kind, stats, ws):
+    """Move the lane to the end of a piece that started at t_now (s) and lasted t_event
+    (s) (w, w' there in ws[W_W], ws[W_WD]); account the piece's airborne or slip time and
+    heights. Returns OK or ERR_NONFINITE."""
+    n, d, mode, slip, seg, mu, vcmd = _lane_context(tb, gr, x, ix, i)
+    _unpack_w(x, i, n, d, ws[W_W], vcmd)
+    _body_at(tb, gr, x, ix, i, n, mode, slip, ws[W_BODY0], ws[W_W0], ws[W_W], ws[W_WD], t_event, mu)
+    if mode == FLIGHT or mode == WALL:
+        stats[i, S_AIRBORNE] += t_event
+        x[i, X_CYC_AIR] += t_event
+    elif mode == SLIP:
+        stats[i, S_SLIP_TIME] += t_event
+    if kind == EV_NONE:
+        x[i, X_T] = t_stop
+    else:
+        x[i, X_T] = t_now + t_event
+    _note_heights(tb, gr, x, ix, i, n, stats)
+    if not (
+        math.isfinite(x[i, X_Y])
+        and math.isfinite(x[i, X_Z])
+        and math.isfinite(x[i, X_VY])
+        and math.isfinite(x[i, X_VZ])
+        and math.isfinite(x[i, X_QD])
+    ):
+        return ERR_NONFINITE
+    return OK
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _apply_event(tb, gr, x, ix, i, kind, stats, evlog, ws):
+    """Apply the event ``kind`` that ended a piece (the event's own map first, then the
+    contact consistency step, docs/model.md Sec. 7) and log it; returns a status."""
+    n, d, mode, slip, seg, mu, vcmd = _lane_context(tb, gr, x, ix, i)
+    if kind == EV_TOUCHDOWN:
+        _touchdown(tb, gr, x, ix, i, n, stats)
+    elif kind == EV_AHEAD:
+        _cross_boundary(tb, gr, x, ix, i, n, True, stats)
+    elif kind == EV_BEHIND:
+        _cross_boundary(tb, gr, x, ix, i, n, False, stats)
+    elif kind == EV_LIFTOFF and mode == SLIP:
+        ix[i, I_MODE] = FLIGHT
+        stats[i, S_LIFTOFFS] += 1.0
+    elif kind == EV_OVER:
+        # the foot pressed against the face reached its top: it is over the next segment
+        ix[i, I_SEG] = seg + 1 if ix[i, I_WALL] > 0 else seg - 1
+        ix[i, I_MODE] = FLIGHT
+        ix[i, I_WALL] = 0
+    elif kind == EV_SLIP_STOP:
+        _enter_stick(tb, gr, x, ix, i, n)
+    # stick lift-off and cone events: the consistency step picks flight or slip
+    status = _resolve_contact(
+        tb, gr, x, ix, i, n, d, vcmd, ws[W_W], ws[W_BUF], ws[W_BUF2], ws[W_TMP], stats, kind
+    )
+    row = int(stats[i, S_EVLOG])
+    if row < evlog.shape[0]:
+        evlog[row, L_T] = x[i, X_T]
+        evlog[row, L_KIND] = kind
+        evlog[row, L_MODE] = ix[i, I_MODE]
+        evlog[row, L_FOOT_Y] = x[i, X_Y] - _dot_q(tb, M_EY, x, i, n, X_Q)
+        evlog[row, L_FOOT_Z] = x[i, X_Z] - _dot_q(tb, M_EZ, x, i, n, X_Q)
+        stats[i, S_EVLOG] = row + 1
+    return status
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc, kinds):
+    """Advance lane i to t_stop under the constant command x[VCMD]; returns status."""
+    use_rk4 = opts[O_INTEGRATOR] > 0.5
+    max_events = int(opts[O_MAX_EVENTS])
     n_events = 0
-    g = tb.scalars[i, T_GRAVITY]
     # events at one and the same instant: after a few, searches start 1 ps later so
     # that the dynamics, not round-off, decide an ambiguous contact (a foot touching a
     # face or the ground with zero relative velocity and acceleration)
@@ -1272,198 +1553,26 @@ def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc
         if horizon <= 0.0:
             x[i, X_T] = t_stop
             return OK
-        mode = ix[i, I_MODE]
-        slip = ix[i, I_SLIP]
-        seg = ix[i, I_SEG]
-        mu = tb.surfaces[i, SF_MU, gr.layout[i, GL_SURF + seg]]
-        p = _phase_index(tb, gr, i, mode, slip, seg)
+        p = _phase_index(tb, gr, i, ix[i, I_MODE], ix[i, I_SLIP], ix[i, I_SEG])
         if tb.counts[i, C_NTERMS + tb.phases.shape[1] + p] == 0:
             return ERR_PHASE
-        _pack_w(x, i, n, d, w0)
-        _rhs(tb, i, p, d, w0, vcmd, wd0)
-        _amul(tb, i, p, d, wd0, wdd0)
-        body0[0] = x[i, X_Y]
-        body0[1] = x[i, X_Z]
-        body0[2] = x[i, X_VY]
-        body0[3] = x[i, X_VZ]
-        nfn = _setup_events(tb, gr, x, ix, i, n, d, mode, slip, mu, kinds, cpoly, lw, ld)
-        nt = _phase_setup(tb, i, p, d, w0, vcmd, weq, a)
-        t_event = horizon
-        kind = EV_NONE
+        nfn, nt = _start_piece(tb, gr, x, ix, i, p, ws, wc, kinds)
         t_begin = 1e-12 if same_instant >= 3 else 0.0
-        if not use_rk4:
-            _event_coefficients(tb, i, p, d, nt, nfn, cpoly, lw, ld, weq, a, w0, wd0, wdd0, coef)
-            for k in range(nfn):
-                root, n_eval = _first_root(
-                    cpoly[k, 0],
-                    cpoly[k, 1],
-                    cpoly[k, 2],
-                    coef,
-                    k,
-                    tb.eigen[i, p, EG_LAM],
-                    tb.phases[i, p, PH_WEIGHT],
-                    nt,
-                    t_event,
-                    ws[W_ROOT_MAG],
-                    ws[W_ROOT_ABS_LAM],
-                    t_begin,
-                )
-                stats[i, S_ROOT_ITERATIONS] += n_eval
-                if root == -2.0:
-                    return ERR_ROOT
-                if root >= 0.0 and (kind == EV_NONE or root < t_event):
-                    t_event = root
-                    kind = kinds[k]
-            # dense samples inside the piece
-            if recording:
-                t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
-                while t_s <= t_now + t_event and stats[i, S_REC] < rec.shape[0]:
-                    tau = max(t_s - t_now, 0.0)
-                    _w_at(tb, i, p, d, nt, weq, a, tau, w, wd)
-                    _unpack_w(x, i, n, d, w, vcmd)
-                    _body_at(tb, gr, x, ix, i, n, mode, slip, body0, w0, w, wd, tau, mu)
-                    x[i, X_T] = t_now + tau
-                    _record_sample(tb, gr, x, ix, i, n, rec, stats)
-                    t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
-            if mode == FLIGHT:
-                _flight_extrema(tb, gr, ix, i, n, p, d, nt, weq, a, body0, t_event, w, wd, x, stats)
-            if diag:
-                _piece_energy(
-                    tb,
-                    i,
-                    p,
-                    n,
-                    d,
-                    nt,
-                    mode,
-                    slip,
-                    mu,
-                    weq,
-                    a,
-                    w0,
-                    vcmd,
-                    body0,
-                    t_event,
-                    ca,
-                    cb,
-                    stats,
-                    x,
-                )
-            _w_at(tb, i, p, d, nt, weq, a, t_event, w, wd)
+        if use_rk4:
+            t_event, kind = _rk4_piece(
+                tb, gr, x, ix, i, p, nfn, horizon, t_begin, stats, rec, opts, ws, kinds
+            )
         else:
-            # fixed-step RK4 with switch alignment and bisection event localisation
-            hstep = opts[O_RK4_STEP]
-            for r in range(d):
-                w[r] = w0[r]
-            tau = 0.0
-            prev_val = ws[W_PREV_VAL]
-            val_tol = ws[W_VAL_TOL]
-            for k in range(nfn):
-                prev_val[k] = _event_value(k, cpoly, lw, ld, d, 0.0, w0, wd0)
-                mag = abs(cpoly[k, 0])
-                for r in range(d):
-                    mag += abs(lw[k, r] * w0[r]) + abs(ld[k, r] * wd0[r])
-                val_tol[k] = 1e-12 * mag
-                der = cpoly[k, 1]
-                for r in range(d):
-                    der += lw[k, r] * wd0[r] + ld[k, r] * wdd0[r]
-                tol0 = 1e-12 * (abs(cpoly[k, 0]) + 1e-30)
-                if t_begin == 0.0 and (prev_val[k] < -tol0 or (prev_val[k] <= tol0 and der < 0.0)):
-                    if kind == EV_NONE:
-                        kind = kinds[k]
-                        t_event = 0.0
-            while kind == EV_NONE and tau < horizon:
-                hs = min(hstep, horizon - tau)
-                if horizon - tau - hs < 1e-3 * hstep:
-                    hs = horizon - tau
-                _rk4_step(tb, i, p, d, w, vcmd, hs, wnew, k1, k2, k3, k4, tmp)
-                _rhs(tb, i, p, d, wnew, vcmd, wd)
-                best_theta = hs
-                for k in range(nfn):
-                    val = _event_value(k, cpoly, lw, ld, d, tau + hs, wnew, wd)
-                    if val <= 0.0 and prev_val[k] >= -val_tol[k]:
-                        lo = 0.0
-                        hi = hs
-                        for _ in range(60):
-                            mid = 0.5 * (lo + hi)
-                            _rk4_step(tb, i, p, d, w, vcmd, mid, tmp, k1, k2, k3, k4, buf)
-                            _rhs(tb, i, p, d, tmp, vcmd, buf2)
-                            if _event_value(k, cpoly, lw, ld, d, tau + mid, tmp, buf2) <= 0.0:
-                                hi = mid
-                            else:
-                                lo = mid
-                        if hi < best_theta or kind == EV_NONE:
-                            best_theta = hi
-                            kind = kinds[k]
-                    prev_val[k] = val
-                if recording:
-                    t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
-                    while t_s <= t_now + tau + best_theta and stats[i, S_REC] < rec.shape[0]:
-                        sub = max(t_s - t_now - tau, 0.0)
-                        _rk4_step(tb, i, p, d, w, vcmd, sub, tmp, k1, k2, k3, k4, buf)
-                        _rhs(tb, i, p, d, tmp, vcmd, buf2)
-                        _unpack_w(x, i, n, d, tmp, vcmd)
-                        _body_at(
-                            tb, gr, x, ix, i, n, mode, slip, body0, w0, tmp, buf2, tau + sub, mu
-                        )
-                        x[i, X_T] = t_now + tau + sub
-                        _record_sample(tb, gr, x, ix, i, n, rec, stats)
-                        t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
-                if kind != EV_NONE:
-                    _rk4_step(tb, i, p, d, w, vcmd, best_theta, wnew, k1, k2, k3, k4, tmp)
-                    tau += best_theta
-                    for r in range(d):
-                        w[r] = wnew[r]
-                    t_event = tau
-                    break
-                tau += hs
-                for r in range(d):
-                    w[r] = wnew[r]
-                if mode == FLIGHT:
-                    _unpack_w(x, i, n, d, w, vcmd)
-                    _body_at(tb, gr, x, ix, i, n, mode, slip, body0, w0, w, wd, tau, mu)
-                    _note_heights(tb, gr, x, ix, i, n, stats)
-            if kind == EV_NONE:
-                t_event = horizon
-            if mode == FLIGHT:
-                vz0 = body0[3]
-                t_apex = vz0 / g if g > 0.0 else 0.0
-                if 0.0 < t_apex < t_event:
-                    com = (
-                        body0[1]
-                        + vz0 * t_apex
-                        - 0.5 * g * t_apex * t_apex
-                        - gr.profile[i, G_HEIGHT, seg]
-                    )
-                    if com > stats[i, S_COM_MAX]:
-                        stats[i, S_COM_MAX] = com
-                    if com > x[i, X_CYC_APEX]:
-                        x[i, X_CYC_APEX] = com
-            _rhs(tb, i, p, d, w, vcmd, wd)
-        # move the state to the end of the piece
-        _unpack_w(x, i, n, d, w, vcmd)
-        _body_at(tb, gr, x, ix, i, n, mode, slip, body0, w0, w, wd, t_event, mu)
-        if mode == FLIGHT or mode == WALL:
-            stats[i, S_AIRBORNE] += t_event
-            x[i, X_CYC_AIR] += t_event
-        elif mode == SLIP:
-            stats[i, S_SLIP_TIME] += t_event
-        if kind == EV_NONE:
-            x[i, X_T] = t_stop
-        else:
-            x[i, X_T] = t_now + t_event
-        _note_heights(tb, gr, x, ix, i, n, stats)
-        if not (
-            math.isfinite(x[i, X_Y])
-            and math.isfinite(x[i, X_Z])
-            and math.isfinite(x[i, X_VY])
-            and math.isfinite(x[i, X_VZ])
-            and math.isfinite(x[i, X_QD])
-        ):
-            return ERR_NONFINITE
+            t_event, kind, status = _exact_piece(
+                tb, gr, x, ix, i, p, nfn, nt, horizon, t_begin, stats, rec, opts, ws, wc, kinds
+            )
+            if status != OK:
+                return status
+        status = _end_piece(tb, gr, x, ix, i, t_now, t_event, t_stop, kind, stats, ws)
+        if status != OK:
+            return status
         if kind == EV_NONE:
             return OK
-        # apply the event
         t_abs = x[i, X_T]
         same_instant = same_instant + 1 if t_abs == last_event_t else 0
         last_event_t = t_abs
@@ -1473,32 +1582,7 @@ def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc
             stats[i, S_MAX_EVENTS_HALF] = n_events
         if n_events > max_events:
             return ERR_EVENT_CAP
-        if kind == EV_TOUCHDOWN:
-            _touchdown(tb, gr, x, ix, i, n, stats)
-        elif kind == EV_AHEAD:
-            _cross_boundary(tb, gr, x, ix, i, n, True, stats)
-        elif kind == EV_BEHIND:
-            _cross_boundary(tb, gr, x, ix, i, n, False, stats)
-        elif kind == EV_LIFTOFF and mode == SLIP:
-            ix[i, I_MODE] = FLIGHT
-            stats[i, S_LIFTOFFS] += 1.0
-        elif kind == EV_OVER:
-            # the foot pressed against the face reached its top: it is over the next segment
-            ix[i, I_SEG] = seg + 1 if ix[i, I_WALL] > 0 else seg - 1
-            ix[i, I_MODE] = FLIGHT
-            ix[i, I_WALL] = 0
-        elif kind == EV_SLIP_STOP:
-            _enter_stick(tb, gr, x, ix, i, n)
-        # stick lift-off and cone events: the consistency step picks flight or slip
-        status = _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, tmp, stats, kind)
-        row = int(stats[i, S_EVLOG])
-        if row < evlog.shape[0]:
-            evlog[row, L_T] = x[i, X_T]
-            evlog[row, L_KIND] = kind
-            evlog[row, L_MODE] = ix[i, I_MODE]
-            evlog[row, L_FOOT_Y] = x[i, X_Y] - _dot_q(tb, M_EY, x, i, n, X_Q)
-            evlog[row, L_FOOT_Z] = x[i, X_Z] - _dot_q(tb, M_EZ, x, i, n, X_Q)
-            stats[i, S_EVLOG] = row + 1
+        status = _apply_event(tb, gr, x, ix, i, kind, stats, evlog, ws)
         if status != OK:
             return status
 
