@@ -196,7 +196,6 @@ class BatchSimulator:
         self._no_rec = np.zeros((0, K.NREC))
         self._no_cyc = np.zeros((0, K.NCYC))
         self._no_log = np.zeros((0, K.NLOG))
-        self._foot_y = np.zeros(n)
         self.reset()
 
     @property
@@ -245,7 +244,6 @@ class BatchSimulator:
         ix[lane, K.I_MODE] = K.STICK
         ix[lane, K.I_SLIP] = 1
         ix[lane, K.I_SEG] = k_seg
-        self._foot_y[lane] = foot_y_m
 
     def validate_drive(
         self, frequency_hz: np.ndarray, voltage_v: np.ndarray, duration_s: np.ndarray

@@ -301,7 +301,8 @@ class Simulator:
     def events(self) -> np.ndarray:
         """Logged events (needs ``log_events``): columns t_s, kind, mode_after, foot_y_m,
         foot_z_m; kinds are ``kernels.EV_*`` (0 touchdown, 1 boundary ahead, 2 behind,
-        3 lift-off, 4/5 friction cone, 6 slip stop)."""
+        3 lift-off, 4/5 friction cone, 6 slip stop, 7 release from a step face, 8 over
+        the top of a step face); mode_after is 0 flight, 1 stick, 2 slip, 3 wall."""
         return np.concatenate(self._events) if self._events else np.zeros((0, K.NLOG))
 
     def cycles(self) -> np.ndarray:

@@ -10,10 +10,11 @@ pair (weight 2) and each real eigenvalue (weight 1), so that
 
     w(t) = w_eq + sum_j weight_j Re(vec[:, j] a_j exp(lambda_j t)),  a = vinv (w0 - w_eq).
 
-Phases: 0 flight, 1 stick (foot pinned), ``2 + 2 s_idx + {0, 1}`` slip on surface
-``s_idx`` with slip sign +1 / -1. Parameter sets whose contact dynamics are ill-posed are
-refused here with a ``ValueError`` (Painleve-type slip mass matrix, unstable or defective
-phases), before any simulation starts.
+Phases: 0 flight, 1 stick (foot pinned), 2 wall (foot pressed against a step face), and
+``3 + 2 s_idx + {0, 1}`` (``kernels.PHASE_SLIP0 = 3``) slip on surface ``s_idx`` with slip
+sign +1 / -1 (only for surfaces of finite friction). Parameter sets whose contact
+dynamics are ill-posed are refused here with a ``ValueError`` (Painleve-type slip mass
+matrix, unstable or defective phases), before any simulation starts.
 """
 
 from __future__ import annotations
