@@ -1,5 +1,7 @@
 """Numba kernels of the hybrid lumped model: exact event-driven and RK4 propagation.
 
+The model, its equations, events and conventions as implemented here: docs/model.md.
+
 Everything jitted lives in this one module on purpose: numba's on-disk cache is keyed on
 the source file of the function it compiles, so a kernel calling a helper in another file
 would silently keep a stale compiled copy of that helper after an edit. Keeping kernel and
@@ -822,7 +824,7 @@ def _enter_stick(tb, gr, x, ix, i, n):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _touchdown(tb, gr, x, ix, i, n, stats):
-    """Impact map (model.md 7, extensions.md 5) at a touchdown on segment seg.
+    """Impact map (docs/model.md Sec. 7.3) at a touchdown on segment seg.
 
     A foot pressed against a face (wall contact) that touches down lands in the corner: the
     face takes the tangential impulse and the impact is plastic, the foot stays pinned
@@ -977,13 +979,12 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
     direction, and flight as the last resort. A sliding foot lifts off when its normal
     force turns tensile and is pinned when its slip velocity reaches zero. Every sign
     test allows round-off and is decided by the next derivative when the value is zero
-    by construction
-    (:func:`_goes_negative`). With one leg mode flight is always consistent when stick
-    needs tension (model.md 7); with several, slip can be the answer. No consistent mode
-    (a Painleve paradox) is ``ERR_CONSISTENCY``. ``event`` is the kind of event that
-    just fired (or ``EV_NONE``): a stick lift-off or cone event found by the root search
-    counts as the corresponding violation, so that the decision here cannot disagree with
-    the root search's tolerance.
+    by construction (:func:`_goes_negative`). With one leg mode flight is always
+    consistent when stick needs tension (docs/model.md Sec. 7.6); with several, slip can
+    be the answer. No consistent mode (a Painleve paradox) is ``ERR_CONSISTENCY``.
+    ``event`` is the kind of event that just fired (or ``EV_NONE``): a stick lift-off or
+    cone event found by the root search counts as the corresponding violation, so that
+    the decision here cannot disagree with the root search's tolerance.
     """
     for _ in range(8):
         mode = ix[i, I_MODE]
@@ -1056,7 +1057,7 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
         # Free foot: height 0, velocity 0 and acceleration a_free = -W F_stick (the stick
         # force is what holds the foot still, a_free + W F = 0). At a lift-off found by
         # the root search the normal force is zero up to the search's residual, which
-        # must not decide the sign: it is set to zero then (model.md 7 gives
+        # must not decide the sign: it is set to zero then (docs/model.md Sec. 7.6 gives
         # a_free_z = M g e_y^2 / m > 0 for one mode; for e_y = 0 the jerk decides).
         wzy = tb.scalars[i, T_W + 2]
         wzz = tb.scalars[i, T_W + 3]
@@ -1503,7 +1504,7 @@ def _end_piece(tb, gr, x, ix, i, t_now, t_event, t_stop, kind, stats, ws):
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _apply_event(tb, gr, x, ix, i, kind, stats, evlog, ws):
     """Apply the event ``kind`` that ended a piece (the event's own map first, then the
-    contact consistency step, docs/model.md Sec. 7) and log it; returns a status."""
+    contact consistency step, docs/model.md Sec. 7.2) and log it; returns a status."""
     n, d, mode, slip, seg, mu, vcmd = _lane_context(tb, gr, x, ix, i)
     if kind == EV_TOUCHDOWN:
         _touchdown(tb, gr, x, ix, i, n, stats)
@@ -1678,7 +1679,8 @@ def _close_cycle(x, i, stats, cyc):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _leg_at_rest(tb, gr, x, ix, i, n, d, vcmd_before, w, buf):
-    """model.md 10: in stance and the leg's deviation energy below 0.05^2 of reference."""
+    """docs/model.md Sec. 10.3: in stance and the leg's deviation energy below 0.05^2 of
+    reference."""
     if ix[i, I_MODE] != STICK and ix[i, I_MODE] != SLIP:
         return False
     _pack_w(x, i, n, d, w)

@@ -144,7 +144,7 @@ def test_energy_balance_with_slip():
 
 def test_charging_energy_conventions():
     robot = get_robot("table2")
-    # 3.2 uJ: a +/-20 V square wave swings 40 V on 4 nF (model.md 11.3)
+    # 3.2 uJ: a +/-20 V square wave swings 40 V on 4 nF (docs/model.md Sec. 4.3, 11.3)
     assert robot.switch_energy_j(-20.0, 20.0) == pytest.approx(3.2e-6)
     literal = robot.replace(energy_convention="literal")
     assert literal.switch_energy_j(-20.0, 20.0) == pytest.approx(0.8e-6)

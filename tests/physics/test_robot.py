@@ -18,9 +18,9 @@ def test_table2_implied_values():
     mode = robot.modes[0]
     assert mode.gain_npv * 120.0 == pytest.approx(26.0 * robot.mass_kg * 9.81, rel=1e-3)
     assert mode.natural_frequency_hz == pytest.approx(923.0)
-    # pinned-foot (stance) resonance f_s = 502 Hz (model.md 3)
+    # pinned-foot (stance) resonance f_s = 502 Hz (docs/model.md Sec. 3)
     assert stance_frequencies_hz(robot)[0] == pytest.approx(502.0, rel=0.01)
-    # groups change with voltage (model.md 9)
+    # groups change with voltage (docs/model.md Sec. 9)
     assert robot.groups(160.0).phi_u == pytest.approx(1.0297, abs=2e-4)
     assert robot.groups(160.0).phi_g == pytest.approx(0.00891, abs=2e-5)
 
