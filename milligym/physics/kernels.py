@@ -945,26 +945,22 @@ def _cross_boundary(tb, gr, x, ix, i, n, ahead, stats):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _slip_consistent(tb, gr, i, n, d, seg, sign, mu, vcmd, w, buf, buf2, buf3):
-    """Can slip with ``sign`` start from rest (v_s = 0): Fz >= 0 and s v_s' >= 0?"""
+def _slip_compressive(tb, gr, i, n, d, seg, sign, mu, vcmd, w, buf, buf2, buf3):
+    """Would slip with ``sign`` started from rest (v_s = 0) press on the ground (Fz >= 0)?
+
+    The other slip condition, that the foot accelerates in the slip direction, needs no
+    test of its own: with the foot-force compliance W (kernels T_W) the slip acceleration
+    from rest is ``s dv_s/dt = -det(W) (mu Fz* + s Fy*) / (W_zz - s mu W_zy)`` in terms of
+    the stick force F*, whose denominator the phase tables keep positive (no Painleve
+    paradox); it is positive exactly when the stick force violates the cone on side s,
+    which the caller has decided (docs/model.md Sec. 7.6). Deciding it once keeps the stick
+    and slip tests from disagreeing when both are zero within round-off.
+    """
     p = PHASE_SLIP0 + 2 * gr.layout[i, GL_SURF + seg] + (0 if sign > 0 else 1)
     fz0, fz1, fz2, sz0, sz1, sz2, fy0, fy1, fy2, sy0, sy1, sy2 = _contact_force(
         tb, i, p, n, d, w, vcmd, buf, buf2, buf3
     )
-    if _goes_negative(fz0, fz1, fz2, sz0, sz1, sz2):
-        return False
-    # s v_s' = -mu Fz/M - s ey.q''; at a stick -> slip transition it is zero up to the
-    # cone residual amplified by the contact compliance: decide by the jerk unless the
-    # acceleration is clearly (1e-6 relative) negative
-    ms0 = mu * sz0 + sy0
-    return not _goes_negative(
-        -mu * fz0 - sign * fy0,
-        -mu * fz1 - sign * fy1,
-        -mu * fz2 - sign * fy2,
-        1e5 * ms0,
-        mu * sz1 + sy1,
-        mu * sz2 + sy2,
-    )
+    return not _goes_negative(fz0, fz1, fz2, sz0, sz1, sz2)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -1095,7 +1091,11 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
                 sign = first if attempt == 0 else -first
                 if (sign == -1 and wall == -1) or (sign == 1 and wall == 1):
                     continue
-                if _slip_consistent(tb, gr, i, n, d, seg, sign, mu, vcmd, w, buf, buf2, buf3):
+                # the foot accelerates in the slip direction exactly when the stick force
+                # violates the cone on that side (see _slip_compressive)
+                if not (slide_back if sign == -1 else slide_fwd):
+                    continue
+                if _slip_compressive(tb, gr, i, n, d, seg, sign, mu, vcmd, w, buf, buf2, buf3):
                     ix[i, I_MODE] = SLIP
                     ix[i, I_SLIP] = sign
                     ix[i, I_WALL] = 0
