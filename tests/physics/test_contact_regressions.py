@@ -1,0 +1,87 @@
+"""Regression cases found by the fuzz test, and the contact identities their fixes rest on."""
+
+import numpy as np
+import pytest
+
+from milligym.physics import BatchSimulator, Surface, Terrain, get_robot
+from milligym.physics import kernels as K
+from milligym.physics.tables import PHASE_STICK, slip_phase
+
+
+def test_slip_stop_with_the_stick_force_on_the_far_cone_edge():
+    """Fuzz case: at a slip stop the stick force sat on the other cone edge within 5e-7
+    relative; the stick test called it violated, the old slip-start test (its own, looser
+    tolerance) called slip impossible, and no contact mode was accepted (ERR_CONSISTENCY).
+    docs/model.md Sec. 7.6: a slip starts exactly when the stick force violates the cone on
+    its side."""
+    robot = get_robot("table2").replace(surface=Surface(cor=0.0, friction=0.2))
+    terrain = Terrain(
+        start_m=(0.02406211053379433,),
+        height_m=(0.0, 0.00020129552438969312),
+        surface_index=(0, 0),
+        surfaces=(robot.surface,),
+    )
+    sim = BatchSimulator([robot], terrain, parallel=False, max_events=20000, diagnostics=True)
+    e0 = sim.mechanical_energy_j()[0]
+    stats = sim.advance(223.15344676166654, 70.35846036081517, 2.0)[0]
+    assert np.all(np.isfinite(sim.x))
+    assert stats[K.S_SLIP_TIME] > 0 and stats[K.S_KE_GAIN] == 0
+    budget = stats[K.S_W_ACT] - stats[K.S_DAMP] - stats[K.S_IMPACT_LOSS] - stats[K.S_FRICTION_LOSS]
+    assert abs(budget - (sim.mechanical_energy_j()[0] - e0)) <= 1e-8 * (
+        abs(stats[K.S_W_ACT]) + stats[K.S_DAMP]
+    )
+
+
+def _rates(tables, phase, w, volt_v):
+    """Contact force per unit mass (Fy, Fz) of ``phase`` at internal state ``w``."""
+    d = w.size
+    n = d // 2
+    a = tables.phases[0, phase, K.PH_A : K.PH_A + d, :d]
+    rhs = (
+        a @ w + tables.phases[0, phase, K.PH_B0, :d] + tables.phases[0, phase, K.PH_B1, :d] * volt_v
+    )
+    qdd = rhs[n : 2 * n]
+    ey = tables.modes[0, K.M_EY, :n]
+    ez = tables.modes[0, K.M_EZ, :n]
+    g = tables.scalars[0, K.T_GRAVITY]
+    return float(ey @ qdd), float(g + ez @ qdd)
+
+
+@pytest.mark.parametrize(
+    "robot",
+    [
+        get_robot("table2").replace(surface=Surface(cor=0.5, friction=0.2)),
+        get_robot("biped"),
+        get_robot("hexapod"),
+    ],
+    ids=["table2-mu0.2", "biped", "hexapod"],
+)
+def test_slip_start_condition_is_the_stick_cone_violation(robot):
+    """For a foot at rest, slip with sign s accelerates in its direction exactly when the
+    stick force F* violates the cone on side s:
+    s dv_s/dt = -det(W) (mu Fz* + s Fy*) / (W_zz - s mu W_zy) (forces in N, W in 1/kg)."""
+    sim = BatchSimulator([robot], None, parallel=False)
+    tables = sim._tables
+    n = len(robot.modes)
+    mu = robot.surface.friction
+    w_mat = tables.scalars[0, K.T_W : K.T_W + 4].reshape(2, 2)
+    det = float(np.linalg.det(w_mat))
+    big_m = robot.mass_kg
+    rng = np.random.default_rng(0)
+    scale_q = abs(tables.phases[0, PHASE_STICK, K.PH_WEQ1, 0]) * robot.max_voltage_v
+    for _ in range(200):
+        w = np.concatenate([rng.normal(0.0, scale_q, n), rng.normal(0.0, 3000.0 * scale_q, n)])
+        volt = rng.uniform(-robot.max_voltage_v, robot.max_voltage_v)
+        fy_s, fz_s = _rates(tables, PHASE_STICK, w, volt)
+        for sign in (1, -1):
+            fy, fz = _rates(tables, slip_phase(0, sign), w, volt)
+            # slip: Fy = -s mu Fz, so s dv_s/dt = -mu Fz/M - s ey.q''
+            slip_acc = -mu * fz - sign * fy
+            den = big_m * (w_mat[1, 1] - sign * mu * w_mat[1, 0])
+            assert den > 0
+            predicted = -(big_m**2) * det * (mu * fz_s + sign * fy_s) / den
+            assert slip_acc == pytest.approx(predicted, rel=1e-9, abs=1e-9 * abs(fz_s) + 1e-12)
+            # the slip's normal force: Fz = -a_free,z / (W_zz - s mu W_zy) with a_free the
+            # free foot's acceleration -W F* (it presses exactly when the free foot falls)
+            a_free_z = -big_m * (w_mat[1, 0] * fy_s + w_mat[1, 1] * fz_s)
+            assert fz == pytest.approx(-a_free_z / den, rel=1e-9, abs=1e-9 * abs(fz_s) + 1e-12)
