@@ -587,25 +587,29 @@ def _first_root(c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_
     envelopes only shrink later; growing terms (slip flutter) are bounded over windows
     of one e-folding time, so every conclusion holds up to the window end ``h_loc``.
     The search starts at ``t_begin`` (0, or a picosecond to step past an instant at
-    which round-off keeps re-triggering events). Returns (t, evaluations).
+    which round-off keeps re-triggering events). Values within ``_ROOT_REL_TOL`` of the
+    size of F's terms at the current t count as zero: the round-off of evaluating F(t)
+    scales with those terms where F is evaluated, not at the horizon (a horizon-wide
+    scale would let a touchdown at the end of a long half period be declared up to
+    1e-12 g H^2 / 2 above the ground). Returns (t, evaluations).
     """
-    scale = abs(c0) + abs(c1) * horizon + abs(c2) * horizon * horizon
+    scale_exp = 0.0
     lam_max = 0.0
     growth = 0.0
     for j in range(nt):
         mag_row[j] = wt_row[j] * abs(coef[k, j])
         abs_lam[j] = abs(lam_row[j])
-        scale += mag_row[j]
+        scale_exp += mag_row[j]
         lam_max = max(lam_max, abs_lam[j])
         growth = max(growth, lam_row[j].real)
-    if scale == 0.0:
+    if c0 == 0.0 and c1 == 0.0 and c2 == 0.0 and scale_exp == 0.0:
         return -1.0, 0
-    tol = _ROOT_REL_TOL * scale
     s_min = 1e-9 / lam_max if lam_max > 0.0 else 1e-12 * horizon
     window = 1.0 / growth if growth > 0.0 else horizon
     t = min(t_begin, horizon)
     h_loc = min(horizon, t + window)
     for it in range(_MAX_ROOT_IT):
+        tol = _ROOT_REL_TOL * (abs(c0) + (abs(c1) + abs(c2) * t) * t + scale_exp)
         f0 = c0 + (c1 + c2 * t) * t
         f1 = c1 + 2.0 * c2 * t
         f2 = 2.0 * c2
@@ -633,7 +637,7 @@ def _first_root(c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_
             e2 += mag * al * al
             e3 += mag * al * al * al
             e4 += mag * al * al * al * al
-        tol1 = _ROOT_REL_TOL * (abs(c1) + 2.0 * abs(c2) * horizon + e1)
+        tol1 = _ROOT_REL_TOL * (abs(c1) + 2.0 * abs(c2) * t + e1)
         tol2 = _ROOT_REL_TOL * (2.0 * abs(c2) + e2)
         if f0 <= tol:
             # At (or numerically at) zero: a root unless the function is provably leaving.

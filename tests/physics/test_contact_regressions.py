@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from milligym.physics import BatchSimulator, Surface, Terrain, get_robot
+from milligym.physics import BatchSimulator, LegMode, Robot, Surface, Terrain, get_robot
 from milligym.physics import kernels as K
 from milligym.physics.tables import PHASE_STICK, slip_phase
 
@@ -30,6 +30,33 @@ def test_slip_stop_with_the_stick_force_on_the_far_cone_edge():
     assert abs(budget - (sim.mechanical_energy_j()[0] - e0)) <= 1e-8 * (
         abs(stats[K.S_W_ACT]) + stats[K.S_DAMP]
     )
+
+
+def test_touchdowns_late_in_a_long_half_period_keep_the_energy_balance():
+    """Fuzz case: an undamped robot hopping with plastic landings inside one 1 s half
+    period. The root search's zero tolerance grew with the square of the horizon, so each
+    touchdown was declared up to ~1e-12 g H^2 / 2 above the ground and the snap onto it
+    removed unaccounted potential energy (2e-13 J over 376 landings, 3e-4 of the net
+    energy change). The tolerance now scales with F's terms where F is evaluated."""
+    leg = LegMode(
+        modal_mass_kg=0.0003136,
+        stiffness_npm=4486.717991814322,
+        damping_nspm=0.0,
+        gain_npv=0.0006809775,
+        direction=(0.0, 1.0),
+    )
+    robot = Robot(name="custom", mass_kg=0.00049, modes=(leg,), surface=Surface(cor=0.0))
+    sim = BatchSimulator([robot], None, parallel=False, diagnostics=True)
+    e0 = sim.mechanical_energy_j()[0]
+    stats = sim.advance(0.5, 12.0, 1.0)[0]
+    e1 = sim.mechanical_energy_j()[0]
+    assert stats[K.S_IMPACTS] > 300
+    work, damp = stats[K.S_W_ACT], stats[K.S_DAMP]
+    loss = stats[K.S_IMPACT_LOSS] + stats[K.S_FRICTION_LOSS]
+    residual = abs((work - damp - loss) - (e1 - e0))
+    # the fuzz test's bound, and a much tighter one (round-off of the net flows)
+    assert residual <= 1e-5 * (abs(work) + damp + loss + abs(e0) + abs(e1)) + 1e-15
+    assert residual <= 1e-8 * abs(e1 - e0)
 
 
 def _rates(tables, phase, w, volt_v):
