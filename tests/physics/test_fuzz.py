@@ -10,6 +10,7 @@ import os
 import time
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, reject, settings
 from hypothesis import strategies as st
 
@@ -24,6 +25,9 @@ settings.register_profile(
     "long", max_examples=2000, deadline=None, suppress_health_check=[HealthCheck.too_slow]
 )
 settings.load_profile("long" if LONG else "short")
+# the long profile is selected with ``-m slow`` (the default run deselects slow tests and
+# runs the short profile)
+pytestmark = [pytest.mark.slow] if LONG else []
 
 FOOT_TOLERANCE_M = 1e-9  # the foot is never below the ground by more than this
 
