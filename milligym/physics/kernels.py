@@ -512,12 +512,16 @@ def _setup_events(tb, gr, x, ix, i, n, d, mode, slip, mu, kinds, cpoly, lw, ld):
     smu = slip * mu
     ez_q0 = _dot_q(tb, M_EZ, x, i, n, X_Q)
     ez_qd0 = _dot_q(tb, M_EZ, x, i, n, X_QD)
-    kinds[nfn] = EV_SLIP_STOP
-    cpoly[nfn, 0] = slip * vy0 + mu * ez_qd0
-    cpoly[nfn, 1] = -mu * g
-    for r in range(n):
-        lw[nfn, n + r] = -(mu * tb.modes[i, M_EZ, r] + slip * tb.modes[i, M_EY, r])
-    nfn += 1
+    if mu > 0.0:
+        # on a frictionless surface the slip sign only labels the phase (no friction force
+        # either way): a reversal of the slip velocity is no event, and stopping at every
+        # one would chatter on the round-off of a robot at rest
+        kinds[nfn] = EV_SLIP_STOP
+        cpoly[nfn, 0] = slip * vy0 + mu * ez_qd0
+        cpoly[nfn, 1] = -mu * g
+        for r in range(n):
+            lw[nfn, n + r] = -(mu * tb.modes[i, M_EZ, r] + slip * tb.modes[i, M_EY, r])
+        nfn += 1
     if seg + 1 < nseg:
         kinds[nfn] = EV_AHEAD
         cpoly[nfn, 0] = _boundary_y(gr, ix, i, seg, True) - y0 - smu * ez_q0
@@ -1018,6 +1022,12 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
                 continue
             ey_qd = _dot_q(tb, M_EY, x, i, n, X_QD)
             sv0 = slip * (x[i, X_VY] - ey_qd)
+            if mu == 0.0 and sv0 < 0.0:
+                # frictionless: no slip-stop events, the sign follows the motion
+                slip = -slip
+                ix[i, I_SLIP] = slip
+                p = _phase_index(tb, gr, i, mode, slip, seg)
+                sv0 = -sv0
             if sv0 <= 1e-12 * (abs(x[i, X_VY]) + abs(ey_qd) + 1e-300):
                 _enter_stick(tb, gr, x, ix, i, n)  # slip stopped: re-decide from rest
                 continue

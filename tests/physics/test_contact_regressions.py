@@ -112,3 +112,26 @@ def test_slip_start_condition_is_the_stick_cone_violation(robot):
             # free foot's acceleration -W F* (it presses exactly when the free foot falls)
             a_free_z = -big_m * (w_mat[1, 0] * fy_s + w_mat[1, 1] * fz_s)
             assert fz == pytest.approx(-a_free_z / den, rel=1e-9, abs=1e-9 * abs(fz_s) + 1e-12)
+
+
+def test_frictionless_floor_at_rest_does_not_chatter():
+    """Fuzz case: the biped at ~0 V on a frictionless floor. The foot's slip velocity is
+    round-off that reverses with the modes' oscillation; each reversal was a slip stop,
+    the pinned foot slipped again at once (a cone of zero width), and the event cap was
+    reached. With mu = 0 the slip sign only labels the phase: no slip-stop events."""
+    robot = get_robot("biped").replace(surface=Surface(cor=0.0, friction=0.0))
+    sim = BatchSimulator([robot], None, parallel=False, max_events=20000, diagnostics=True)
+    stats = sim.advance(1.0, 1.92e-08, 1.0)[0]
+    assert stats[K.S_EVENTS] < 10
+
+
+@pytest.mark.parametrize(("frequency_hz", "voltage_v"), [(5.0, 160.0), (220.0, 80.0)])
+def test_frictionless_floor_slides_and_balances_energy(frequency_hz, voltage_v):
+    robot = get_robot("biped").replace(surface=Surface(cor=0.588, friction=0.0))
+    sim = BatchSimulator([robot], None, parallel=False, diagnostics=True)
+    e0 = sim.mechanical_energy_j()[0]
+    stats = sim.advance(frequency_hz, voltage_v, 0.6)[0]
+    e1 = sim.mechanical_energy_j()[0]
+    assert stats[K.S_SLIP_TIME] > 0 and stats[K.S_FRICTION_LOSS] == 0.0
+    budget = stats[K.S_W_ACT] - stats[K.S_DAMP] - stats[K.S_IMPACT_LOSS]
+    assert abs(budget - (e1 - e0)) <= 1e-8 * (abs(stats[K.S_W_ACT]) + stats[K.S_DAMP])

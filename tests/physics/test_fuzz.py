@@ -32,6 +32,13 @@ pytestmark = [pytest.mark.slow] if LONG else []
 FOOT_TOLERANCE_M = 1e-9  # the foot is never below the ground by more than this
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _compiled_kernels():
+    """Compile (or load) the kernels before any example is timed: a cold numba cache
+    takes minutes, which the no-hang check must not count."""
+    BatchSimulator(["table2"], parallel=False, diagnostics=True).advance(100.0, 100.0, 0.01)
+
+
 @st.composite
 def robots(draw):
     preset = draw(st.sampled_from(["table2", "biped", "mems", "custom"]))
