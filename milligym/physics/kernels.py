@@ -854,23 +854,52 @@ def _touchdown(tb, gr, x, ix, i, n, stats):
     py = tb.scalars[i, T_WINV + 0] * dvy + tb.scalars[i, T_WINV + 1] * dvz
     pz = tb.scalars[i, T_WINV + 2] * dvy + tb.scalars[i, T_WINV + 3] * dvz
     sliding = False
+    lifted = False
+    wzy = tb.scalars[i, T_W + 2]
+    wzz = tb.scalars[i, T_W + 3]
     if in_corner:
         pass  # the face supplies whatever tangential impulse stops the foot
     elif math.isinf(mu_imp):
         if pz < 0.0:
+            # No-slip impact whose sticking impulse would pull: stopping the foot's
+            # sweep would lift it (leg coupling W_zy) by more than the normal target.
+            # docs/model.md Sec. 7.3.1: the mu_imp -> inf limit of the Coulomb sliding
+            # impulse below, P_z -> 0+, P_y -> dv_z / W_zy, meets the normal target and
+            # slows the slide without reversing it. A plastic landing would then slide
+            # on; a no-slip stance cannot hold a sliding foot, and stopping it without
+            # pulling, P = (dv_y / W_yy, 0), lifts the foot at v_lift (flight), unless
+            # v_lift is below the plastic threshold: then, as for a rebound below it,
+            # the foot stays (sticking impulse, a pull below W_yy v_stick / det W).
             stats[i, S_CONE_FAIL] += 1.0
-            py = 0.0
-            pz = dvz / tb.scalars[i, T_W + 3]
             sliding = True
+            if plastic and math.isinf(tb.surfaces[i, SF_MU, surf]):
+                wyy = tb.scalars[i, T_W + 0]
+                if wzy * dvy - wyy * dvz >= wyy * tb.scalars[i, T_V_STICK]:
+                    py = dvy / wyy
+                    pz = 0.0
+                    lifted = True
+                else:
+                    sliding = False
+            elif dvz > 0.0 and wzy * dvy > 0.0:
+                py = dvz / wzy
+                pz = 0.0
+            else:
+                # no approach speed (a grazing touchdown decided within round-off): no
+                # impulse (W_zy dv_y <= 0 cannot go with a pulling sticking impulse)
+                py = 0.0
+                pz = max(dvz, 0.0) / wzz
     elif not (pz >= 0.0 and abs(py) <= mu_imp * pz):
         if vfy != 0.0:
             sg = 1.0 if vfy > 0.0 else -1.0
         else:
             sg = -1.0 if py > 0.0 else 1.0
-        den = tb.scalars[i, T_W + 3] - sg * mu_imp * tb.scalars[i, T_W + 1]
-        if den <= 0.0 or mu_imp == 0.0:
+        den = wzz - sg * mu_imp * tb.scalars[i, T_W + 1]
+        if dvz <= 0.0:
+            py = 0.0  # no approach speed: no normal impulse, so no friction either
+            pz = 0.0
+        elif den <= 0.0 or mu_imp == 0.0:
             py = 0.0
-            pz = dvz / tb.scalars[i, T_W + 3]
+            pz = dvz / wzz
         else:
             pz = dvz / den
             py = -sg * mu_imp * pz
@@ -882,7 +911,7 @@ def _touchdown(tb, gr, x, ix, i, n, stats):
         stats[i, S_KE_GAIN] += 1.0
     stats[i, S_IMPACTS] += 1.0
     x[i, X_CYC_IMPACTS] += 1.0
-    if not plastic:
+    if lifted or not plastic:
         ix[i, I_MODE] = FLIGHT
         ix[i, I_WALL] = 0
         return
