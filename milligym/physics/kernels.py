@@ -1007,9 +1007,10 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
     A pinned foot (stick, foot velocity zero) stays pinned if the normal force stays
     compressive and inside the friction cone (faces of steps push without limit). Else
     the first consistent candidate is taken: flight if the free foot does not accelerate
-    into the ground, slip with the sign the cone violation calls for (then the other
-    sign) if its normal force is compressive and the foot accelerates in the slip
-    direction, and flight as the last resort. A sliding foot lifts off when its normal
+    into the ground, slip on a side whose cone the stick force violates (the side the
+    violation calls for first) if its normal force is compressive (the violation is the
+    slip acceleration's sign, see :func:`_slip_compressive`), and flight as the last
+    resort. A sliding foot lifts off when its normal
     force turns tensile and is pinned when its slip velocity reaches zero. Every sign
     test allows round-off and is decided by the next derivative when the value is zero
     by construction (:func:`_goes_negative`). With one leg mode flight is always
