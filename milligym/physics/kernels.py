@@ -884,20 +884,18 @@ def _touchdown(tb, gr, x, ix, i, n, stats):
                 py = dvz / wzy
                 pz = 0.0
             else:
-                # no approach speed (a grazing touchdown decided within round-off): no
-                # impulse (W_zy dv_y <= 0 cannot go with a pulling sticking impulse)
+                # no approach speed (a grazing touchdown decided within round-off):
+                # frictionless, stopping the round-off normal velocity (W_zy dv_y <= 0
+                # cannot go with a pulling sticking impulse)
                 py = 0.0
-                pz = max(dvz, 0.0) / wzz
+                pz = dvz / wzz
     elif not (pz >= 0.0 and abs(py) <= mu_imp * pz):
         if vfy != 0.0:
             sg = 1.0 if vfy > 0.0 else -1.0
         else:
             sg = -1.0 if py > 0.0 else 1.0
         den = wzz - sg * mu_imp * tb.scalars[i, T_W + 1]
-        if dvz <= 0.0:
-            py = 0.0  # no approach speed: no normal impulse, so no friction either
-            pz = 0.0
-        elif den <= 0.0 or mu_imp == 0.0:
+        if den <= 0.0 or mu_imp == 0.0:
             py = 0.0
             pz = dvz / wzz
         else:
@@ -1560,8 +1558,11 @@ def _apply_event(tb, gr, x, ix, i, kind, stats, evlog, ws):
         ix[i, I_MODE] = FLIGHT
         stats[i, S_LIFTOFFS] += 1.0
     elif kind == EV_OVER:
-        # the foot pressed against the face reached its top: it is over the next segment
+        # the foot pressed against the face reached its top: it is over the next segment.
+        # Snap it onto the top (the root is within tolerance of it): a foot found a hair
+        # below would count as touching down while it still rises
         ix[i, I_SEG] = seg + 1 if ix[i, I_WALL] > 0 else seg - 1
+        x[i, X_Z] = gr.profile[i, G_HEIGHT, ix[i, I_SEG]] + _dot_q(tb, M_EZ, x, i, n, X_Q)
         ix[i, I_MODE] = FLIGHT
         ix[i, I_WALL] = 0
     elif kind == EV_SLIP_STOP:

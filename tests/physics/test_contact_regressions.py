@@ -135,3 +135,33 @@ def test_frictionless_floor_slides_and_balances_energy(frequency_hz, voltage_v):
     assert stats[K.S_SLIP_TIME] > 0 and stats[K.S_FRICTION_LOSS] == 0.0
     budget = stats[K.S_W_ACT] - stats[K.S_DAMP] - stats[K.S_IMPACT_LOSS]
     assert abs(budget - (e1 - e0)) <= 1e-8 * (abs(stats[K.S_W_ACT]) + stats[K.S_DAMP])
+
+
+def test_foot_reaching_the_top_of_a_face_keeps_rising():
+    """Fuzz case (long profile, seed 23): the biped climbs a 1.5 mm barrier. The foot
+    pressed against the face reached its top (EV_OVER) within the root tolerance below
+    it, so on the upper segment it counted as touching down while still rising: the
+    touchdown stopped its upward velocity (and, with the grazing rule of the time, pinned
+    it without accounting: 4.8e-7 J missing). The foot is now snapped onto the top."""
+    surface = Surface(cor=0.2761044384860834, friction=0.6)
+    robot = get_robot("biped").replace(surface=surface)
+    terrain = Terrain(
+        start_m=(0.005943437803232287, 0.03125, 0.046875),
+        height_m=(0.0, 0.0015, 0.0, 0.0),
+        surface_index=(0, 0, 0, 0),
+        surfaces=(surface,),
+    )
+    sim = BatchSimulator([robot], terrain, parallel=False, diagnostics=True)
+    e0 = sim.mechanical_energy_j()[0]
+    work = damp = loss = 0.0
+    for f, v, d in (
+        (0.5, 183.39895243717578, 1.526705590083144),
+        (142.3458428362329, 170.87590536034725, 2.0),
+    ):
+        stats = sim.advance(f, v, d)[0]
+        work += stats[K.S_W_ACT]
+        damp += stats[K.S_DAMP]
+        loss += stats[K.S_IMPACT_LOSS] + stats[K.S_FRICTION_LOSS]
+    e1 = sim.mechanical_energy_j()[0]
+    assert stats[K.S_FACE_HITS] > 0
+    assert abs((work - damp - loss) - (e1 - e0)) <= 1e-9 * (abs(work) + damp + loss)
