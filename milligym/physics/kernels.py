@@ -1,5 +1,7 @@
 """Numba kernels of the hybrid lumped model: exact event-driven and RK4 propagation.
 
+The model, its equations, events and conventions as implemented here: docs/model.md.
+
 Everything jitted lives in this one module on purpose: numba's on-disk cache is keyed on
 the source file of the function it compiles, so a kernel calling a helper in another file
 would silently keep a stale compiled copy of that helper after an edit. Keeping kernel and
@@ -83,10 +85,6 @@ G_START, G_HEIGHT = 0, 1
 GL_NSEG = 0
 GL_SURF = 1  # surface of segment k at 1 + k
 
-# per-lane workspace rows (N, NWORK, max(D, 4)) float and (N, NCWORK, D) complex
-NWORK = 15 + 3 * 4 + 4  # 15 vectors, 3 x MAX_FN event rows, 2 RK4 rows, 2 root rows
-NCWORK = 3 + 4  # amplitudes, MAX_FN coefficient rows, 2 energy rows
-
 FLIGHT, STICK, SLIP, WALL = 0, 1, 2, 3
 PHASE_WALL = 2  # phase table of the foot pinned against a face
 PHASE_SLIP0 = 3  # slip on surface s with sign +1 / -1: PHASE_SLIP0 + 2 s + {0, 1}
@@ -102,7 +100,40 @@ EV_CONE_NEG = 5  # mu Fz + Fy reaches 0 -> slip forward
 EV_SLIP_STOP = 6
 EV_RELEASE = 7  # a foot pressed against a face: the face force turns tensile
 EV_OVER = 8  # a foot pressed against a face reaches the top of the face
-MAX_FN = 4
+MAX_FN = 4  # event functions of one phase at most (flight: touchdown, ahead, behind)
+
+# per-lane float workspace rows (N, NWORK, max(D, 4)); every row is a length-D vector
+# unless noted. Vectors of one phase piece:
+W_W0 = 0  # internal state w at the piece start
+W_WEQ = W_W0 + 1  # equilibrium of the phase
+W_W = W_WEQ + 1  # w at a phase time (scratch; the piece end)
+W_WD = W_W + 1  # w' there
+W_WD0 = W_WD + 1  # w' at the piece start
+W_WDD0 = W_WD0 + 1  # w'' at the piece start
+W_BUF = W_WDD0 + 1  # scratch (contact-force rates, RK4 bisection)
+W_BUF2 = W_BUF + 1  # scratch
+W_K1 = W_BUF2 + 1  # RK4 stages k1..k4
+W_K2 = W_K1 + 1
+W_K3 = W_K2 + 1
+W_K4 = W_K3 + 1
+W_TMP = W_K4 + 1  # scratch (RK4 stage argument, contact-force rates)
+W_WNEW = W_TMP + 1  # RK4: w at the step end
+W_BODY0 = W_WNEW + 1  # body (y, z, vy, vz) at the piece start (4 entries)
+# event functions F_k = poly_k(t) + lw_k . w(t) + ld_k . w'(t), k < MAX_FN:
+W_CPOLY = W_BODY0 + 1  # MAX_FN rows: polynomial coefficients c0, c1, c2 (3 entries)
+W_LW = W_CPOLY + MAX_FN  # MAX_FN rows: weights of w
+W_LD = W_LW + MAX_FN  # MAX_FN rows: weights of w'
+W_PREV_VAL = W_LD + MAX_FN  # RK4: value of each event function at the last step end
+W_VAL_TOL = W_PREV_VAL + 1  # RK4: round-off tolerance of each value
+W_ROOT_MAG = W_VAL_TOL + 1  # root search: weight_j |C_j| (one entry per modal term)
+W_ROOT_ABS_LAM = W_ROOT_MAG + 1  # root search: |lambda_j|
+NWORK = W_ROOT_ABS_LAM + 1
+# per-lane complex workspace rows (N, NCWORK, max(D, 4)), one entry per modal term j
+WC_AMP = 0  # modal amplitudes a = vinv (w0 - weq)
+WC_COEF = WC_AMP + 1  # MAX_FN rows: modal coefficients C_j of each event function
+WC_CA = WC_COEF + MAX_FN  # energy integrals: coefficients of the first factor
+WC_CB = WC_CA + 1  # energy integrals: coefficients of the second factor
+NCWORK = WC_CB + 1
 
 # status codes
 OK = 0
@@ -481,12 +512,16 @@ def _setup_events(tb, gr, x, ix, i, n, d, mode, slip, mu, kinds, cpoly, lw, ld):
     smu = slip * mu
     ez_q0 = _dot_q(tb, M_EZ, x, i, n, X_Q)
     ez_qd0 = _dot_q(tb, M_EZ, x, i, n, X_QD)
-    kinds[nfn] = EV_SLIP_STOP
-    cpoly[nfn, 0] = slip * vy0 + mu * ez_qd0
-    cpoly[nfn, 1] = -mu * g
-    for r in range(n):
-        lw[nfn, n + r] = -(mu * tb.modes[i, M_EZ, r] + slip * tb.modes[i, M_EY, r])
-    nfn += 1
+    if mu > 0.0:
+        # on a frictionless surface the slip sign only labels the phase (no friction force
+        # either way): a reversal of the slip velocity is no event, and stopping at every
+        # one would chatter on the round-off of a robot at rest
+        kinds[nfn] = EV_SLIP_STOP
+        cpoly[nfn, 0] = slip * vy0 + mu * ez_qd0
+        cpoly[nfn, 1] = -mu * g
+        for r in range(n):
+            lw[nfn, n + r] = -(mu * tb.modes[i, M_EZ, r] + slip * tb.modes[i, M_EY, r])
+        nfn += 1
     if seg + 1 < nseg:
         kinds[nfn] = EV_AHEAD
         cpoly[nfn, 0] = _boundary_y(gr, ix, i, seg, True) - y0 - smu * ez_q0
@@ -556,25 +591,29 @@ def _first_root(c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_
     envelopes only shrink later; growing terms (slip flutter) are bounded over windows
     of one e-folding time, so every conclusion holds up to the window end ``h_loc``.
     The search starts at ``t_begin`` (0, or a picosecond to step past an instant at
-    which round-off keeps re-triggering events). Returns (t, evaluations).
+    which round-off keeps re-triggering events). Values within ``_ROOT_REL_TOL`` of the
+    size of F's terms at the current t count as zero: the round-off of evaluating F(t)
+    scales with those terms where F is evaluated, not at the horizon (a horizon-wide
+    scale would let a touchdown at the end of a long half period be declared up to
+    1e-12 g H^2 / 2 above the ground). Returns (t, evaluations).
     """
-    scale = abs(c0) + abs(c1) * horizon + abs(c2) * horizon * horizon
+    scale_exp = 0.0
     lam_max = 0.0
     growth = 0.0
     for j in range(nt):
         mag_row[j] = wt_row[j] * abs(coef[k, j])
         abs_lam[j] = abs(lam_row[j])
-        scale += mag_row[j]
+        scale_exp += mag_row[j]
         lam_max = max(lam_max, abs_lam[j])
         growth = max(growth, lam_row[j].real)
-    if scale == 0.0:
+    if c0 == 0.0 and c1 == 0.0 and c2 == 0.0 and scale_exp == 0.0:
         return -1.0, 0
-    tol = _ROOT_REL_TOL * scale
     s_min = 1e-9 / lam_max if lam_max > 0.0 else 1e-12 * horizon
     window = 1.0 / growth if growth > 0.0 else horizon
     t = min(t_begin, horizon)
     h_loc = min(horizon, t + window)
     for it in range(_MAX_ROOT_IT):
+        tol = _ROOT_REL_TOL * (abs(c0) + (abs(c1) + abs(c2) * t) * t + scale_exp)
         f0 = c0 + (c1 + c2 * t) * t
         f1 = c1 + 2.0 * c2 * t
         f2 = 2.0 * c2
@@ -602,7 +641,7 @@ def _first_root(c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_
             e2 += mag * al * al
             e3 += mag * al * al * al
             e4 += mag * al * al * al * al
-        tol1 = _ROOT_REL_TOL * (abs(c1) + 2.0 * abs(c2) * horizon + e1)
+        tol1 = _ROOT_REL_TOL * (abs(c1) + 2.0 * abs(c2) * t + e1)
         tol2 = _ROOT_REL_TOL * (2.0 * abs(c2) + e2)
         if f0 <= tol:
             # At (or numerically at) zero: a root unless the function is provably leaving.
@@ -793,7 +832,7 @@ def _enter_stick(tb, gr, x, ix, i, n):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _touchdown(tb, gr, x, ix, i, n, stats):
-    """Impact map (model.md 7, extensions.md 5) at a touchdown on segment seg.
+    """Impact map (docs/model.md Sec. 7.3) at a touchdown on segment seg.
 
     A foot pressed against a face (wall contact) that touches down lands in the corner: the
     face takes the tangential impulse and the impact is plastic, the foot stays pinned
@@ -815,23 +854,50 @@ def _touchdown(tb, gr, x, ix, i, n, stats):
     py = tb.scalars[i, T_WINV + 0] * dvy + tb.scalars[i, T_WINV + 1] * dvz
     pz = tb.scalars[i, T_WINV + 2] * dvy + tb.scalars[i, T_WINV + 3] * dvz
     sliding = False
+    lifted = False
+    wzy = tb.scalars[i, T_W + 2]
+    wzz = tb.scalars[i, T_W + 3]
     if in_corner:
         pass  # the face supplies whatever tangential impulse stops the foot
     elif math.isinf(mu_imp):
         if pz < 0.0:
+            # No-slip impact whose sticking impulse would pull: stopping the foot's
+            # sweep would lift it (leg coupling W_zy) by more than the normal target.
+            # docs/model.md Sec. 7.3.1: the mu_imp -> inf limit of the Coulomb sliding
+            # impulse below, P_z -> 0+, P_y -> dv_z / W_zy, meets the normal target and
+            # slows the slide without reversing it. A plastic landing would then slide
+            # on; a no-slip stance cannot hold a sliding foot, and stopping it without
+            # pulling, P = (dv_y / W_yy, 0), lifts the foot at v_lift (flight), unless
+            # v_lift is below the plastic threshold: then, as for a rebound below it,
+            # the foot stays (sticking impulse, a pull below W_yy v_stick / det W).
             stats[i, S_CONE_FAIL] += 1.0
-            py = 0.0
-            pz = dvz / tb.scalars[i, T_W + 3]
             sliding = True
+            if plastic and math.isinf(tb.surfaces[i, SF_MU, surf]):
+                wyy = tb.scalars[i, T_W + 0]
+                if wzy * dvy - wyy * dvz >= wyy * tb.scalars[i, T_V_STICK]:
+                    py = dvy / wyy
+                    pz = 0.0
+                    lifted = True
+                else:
+                    sliding = False
+            elif dvz > 0.0 and wzy * dvy > 0.0:
+                py = dvz / wzy
+                pz = 0.0
+            else:
+                # no approach speed (a grazing touchdown decided within round-off):
+                # frictionless, stopping the round-off normal velocity (W_zy dv_y <= 0
+                # cannot go with a pulling sticking impulse)
+                py = 0.0
+                pz = dvz / wzz
     elif not (pz >= 0.0 and abs(py) <= mu_imp * pz):
         if vfy != 0.0:
             sg = 1.0 if vfy > 0.0 else -1.0
         else:
             sg = -1.0 if py > 0.0 else 1.0
-        den = tb.scalars[i, T_W + 3] - sg * mu_imp * tb.scalars[i, T_W + 1]
+        den = wzz - sg * mu_imp * tb.scalars[i, T_W + 1]
         if den <= 0.0 or mu_imp == 0.0:
             py = 0.0
-            pz = dvz / tb.scalars[i, T_W + 3]
+            pz = dvz / wzz
         else:
             pz = dvz / den
             py = -sg * mu_imp * pz
@@ -843,7 +909,7 @@ def _touchdown(tb, gr, x, ix, i, n, stats):
         stats[i, S_KE_GAIN] += 1.0
     stats[i, S_IMPACTS] += 1.0
     x[i, X_CYC_IMPACTS] += 1.0
-    if not plastic:
+    if lifted or not plastic:
         ix[i, I_MODE] = FLIGHT
         ix[i, I_WALL] = 0
         return
@@ -914,26 +980,22 @@ def _cross_boundary(tb, gr, x, ix, i, n, ahead, stats):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _slip_consistent(tb, gr, i, n, d, seg, sign, mu, vcmd, w, buf, buf2, buf3):
-    """Can slip with ``sign`` start from rest (v_s = 0): Fz >= 0 and s v_s' >= 0?"""
+def _slip_compressive(tb, gr, i, n, d, seg, sign, mu, vcmd, w, buf, buf2, buf3):
+    """Would slip with ``sign`` started from rest (v_s = 0) press on the ground (Fz >= 0)?
+
+    The other slip condition, that the foot accelerates in the slip direction, needs no
+    test of its own: with the foot-force compliance W (kernels T_W) the slip acceleration
+    from rest is ``s dv_s/dt = -det(W) (mu Fz* + s Fy*) / (W_zz - s mu W_zy)`` in terms of
+    the stick force F*, whose denominator the phase tables keep positive (no Painleve
+    paradox); it is positive exactly when the stick force violates the cone on side s,
+    which the caller has decided (docs/model.md Sec. 7.6). Deciding it once keeps the stick
+    and slip tests from disagreeing when both are zero within round-off.
+    """
     p = PHASE_SLIP0 + 2 * gr.layout[i, GL_SURF + seg] + (0 if sign > 0 else 1)
     fz0, fz1, fz2, sz0, sz1, sz2, fy0, fy1, fy2, sy0, sy1, sy2 = _contact_force(
         tb, i, p, n, d, w, vcmd, buf, buf2, buf3
     )
-    if _goes_negative(fz0, fz1, fz2, sz0, sz1, sz2):
-        return False
-    # s v_s' = -mu Fz/M - s ey.q''; at a stick -> slip transition it is zero up to the
-    # cone residual amplified by the contact compliance: decide by the jerk unless the
-    # acceleration is clearly (1e-6 relative) negative
-    ms0 = mu * sz0 + sy0
-    return not _goes_negative(
-        -mu * fz0 - sign * fy0,
-        -mu * fz1 - sign * fy1,
-        -mu * fz2 - sign * fy2,
-        1e5 * ms0,
-        mu * sz1 + sy1,
-        mu * sz2 + sy2,
-    )
+    return not _goes_negative(fz0, fz1, fz2, sz0, sz1, sz2)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -943,18 +1005,18 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
     A pinned foot (stick, foot velocity zero) stays pinned if the normal force stays
     compressive and inside the friction cone (faces of steps push without limit). Else
     the first consistent candidate is taken: flight if the free foot does not accelerate
-    into the ground, slip with the sign the cone violation calls for (then the other
-    sign) if its normal force is compressive and the foot accelerates in the slip
-    direction, and flight as the last resort. A sliding foot lifts off when its normal
+    into the ground, slip on a side whose cone the stick force violates (the side the
+    violation calls for first) if its normal force is compressive (the violation is the
+    slip acceleration's sign, see :func:`_slip_compressive`), and flight as the last
+    resort. A sliding foot lifts off when its normal
     force turns tensile and is pinned when its slip velocity reaches zero. Every sign
     test allows round-off and is decided by the next derivative when the value is zero
-    by construction
-    (:func:`_goes_negative`). With one leg mode flight is always consistent when stick
-    needs tension (model.md 7); with several, slip can be the answer. No consistent mode
-    (a Painleve paradox) is ``ERR_CONSISTENCY``. ``event`` is the kind of event that
-    just fired (or ``EV_NONE``): a stick lift-off or cone event found by the root search
-    counts as the corresponding violation, so that the decision here cannot disagree with
-    the root search's tolerance.
+    by construction (:func:`_goes_negative`). With one leg mode flight is always
+    consistent when stick needs tension (docs/model.md Sec. 7.6); with several, slip can
+    be the answer. No consistent mode (a Painleve paradox) is ``ERR_CONSISTENCY``.
+    ``event`` is the kind of event that just fired (or ``EV_NONE``): a stick lift-off or
+    cone event found by the root search counts as the corresponding violation, so that
+    the decision here cannot disagree with the root search's tolerance.
     """
     for _ in range(8):
         mode = ix[i, I_MODE]
@@ -988,6 +1050,12 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
                 continue
             ey_qd = _dot_q(tb, M_EY, x, i, n, X_QD)
             sv0 = slip * (x[i, X_VY] - ey_qd)
+            if mu == 0.0 and sv0 < 0.0:
+                # frictionless: no slip-stop events, the sign follows the motion
+                slip = -slip
+                ix[i, I_SLIP] = slip
+                p = _phase_index(tb, gr, i, mode, slip, seg)
+                sv0 = -sv0
             if sv0 <= 1e-12 * (abs(x[i, X_VY]) + abs(ey_qd) + 1e-300):
                 _enter_stick(tb, gr, x, ix, i, n)  # slip stopped: re-decide from rest
                 continue
@@ -1027,7 +1095,7 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
         # Free foot: height 0, velocity 0 and acceleration a_free = -W F_stick (the stick
         # force is what holds the foot still, a_free + W F = 0). At a lift-off found by
         # the root search the normal force is zero up to the search's residual, which
-        # must not decide the sign: it is set to zero then (model.md 7 gives
+        # must not decide the sign: it is set to zero then (docs/model.md Sec. 7.6 gives
         # a_free_z = M g e_y^2 / m > 0 for one mode; for e_y = 0 the jerk decides).
         wzy = tb.scalars[i, T_W + 2]
         wzz = tb.scalars[i, T_W + 3]
@@ -1065,7 +1133,11 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
                 sign = first if attempt == 0 else -first
                 if (sign == -1 and wall == -1) or (sign == 1 and wall == 1):
                     continue
-                if _slip_consistent(tb, gr, i, n, d, seg, sign, mu, vcmd, w, buf, buf2, buf3):
+                # the foot accelerates in the slip direction exactly when the stick force
+                # violates the cone on that side (see _slip_compressive)
+                if not (slide_back if sign == -1 else slide_fwd):
+                    continue
+                if _slip_compressive(tb, gr, i, n, d, seg, sign, mu, vcmd, w, buf, buf2, buf3):
                     ix[i, I_MODE] = SLIP
                     ix[i, I_SLIP] = sign
                     ix[i, I_WALL] = 0
@@ -1099,20 +1171,34 @@ def _note_heights(tb, gr, x, ix, i, n, stats):
         x[i, X_CYC_FOOT] = foot
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _flight_extrema(tb, gr, ix, i, n, p, d, nt, weq, a, body0, length, w, wd, x, stats):
-    """CoM apex (exact) and foot clearance (Newton from the apex) inside a flight piece."""
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _flight_apex(tb, gr, ix, i, body0, length, x, stats):
+    """CoM apex of the ballistic parabola inside a flight piece of ``length`` (s), noted in
+    the statistics; returns (apex inside the piece, apex time, apex height above the
+    ground under the foot)."""
     g = tb.scalars[i, T_GRAVITY]
     h = gr.profile[i, G_HEIGHT, ix[i, I_SEG]]
     vz0 = body0[3]
     t_apex = vz0 / g if g > 0.0 else 0.0
     if t_apex <= 0.0 or t_apex >= length:
-        return
+        return False, t_apex, 0.0
     com = body0[1] + vz0 * t_apex - 0.5 * g * t_apex * t_apex - h
     if com > stats[i, S_COM_MAX]:
         stats[i, S_COM_MAX] = com
     if com > x[i, X_CYC_APEX]:
         x[i, X_CYC_APEX] = com
+    return True, t_apex, com
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _flight_extrema(tb, gr, ix, i, n, p, d, nt, weq, a, body0, length, w, wd, x, stats):
+    """CoM apex (exact) and foot clearance (Newton from the apex) inside a flight piece."""
+    inside, t_apex, com = _flight_apex(tb, gr, ix, i, body0, length, x, stats)
+    if not inside:
+        return
+    g = tb.scalars[i, T_GRAVITY]
+    h = gr.profile[i, G_HEIGHT, ix[i, I_SEG]]
+    vz0 = body0[3]
     # foot height f(t) = z(t) - h - ez.q(t); Newton on f'(t) = 0 from the CoM apex, unless
     # an upper bound (apex - ez.q_eq + oscillation envelope) cannot beat the cycle maximum
     bound = com
@@ -1196,42 +1282,312 @@ def _rk4_step(tb, i, p, d, w, vcmd, hstep, out, k1, k2, k3, k4, tmp):
 
 
 # ----------------------------------------------------------------------------- interval
+# One call of _run_interval advances a lane to the next forcing switch (or the end of the
+# call) as a sequence of phase pieces: each piece starts in a known contact mode, runs
+# to its first event (or the stop time) and ends with the event applied. The piece
+# start, the move to the piece end and the event are shared; the propagation in between
+# is _exact_piece (closed form, rigorous first roots) or _rk4_piece (fixed-step RK4).
+# Inside a piece neither the contact mode nor the drive level changes, so every helper
+# reads them from the lane (_lane_context).
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _lane_context(tb, gr, x, ix, i):
+    """(modes n, internal dimension d, contact mode, slip sign, segment, stance friction
+    of the segment, drive level in V) of lane i."""
+    seg = ix[i, I_SEG]
+    return (
+        tb.counts[i, C_NMODES],
+        tb.counts[i, C_DIM],
+        ix[i, I_MODE],
+        ix[i, I_SLIP],
+        seg,
+        tb.surfaces[i, SF_MU, gr.layout[i, GL_SURF + seg]],
+        x[i, X_VCMD],
+    )
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _start_piece(tb, gr, x, ix, i, p, ws, wc, kinds):
+    """Rates, body, event functions and modal amplitudes at the start of a piece in
+    phase p; returns (number of event functions, number of modal terms)."""
+    n, d, mode, slip, seg, mu, vcmd = _lane_context(tb, gr, x, ix, i)
+    w0 = ws[W_W0]
+    wd0 = ws[W_WD0]
+    body0 = ws[W_BODY0]
+    cpoly = ws[W_CPOLY : W_CPOLY + MAX_FN, :3]
+    lw = ws[W_LW : W_LW + MAX_FN]
+    ld = ws[W_LD : W_LD + MAX_FN]
+    _pack_w(x, i, n, d, w0)
+    _rhs(tb, i, p, d, w0, vcmd, wd0)
+    _amul(tb, i, p, d, wd0, ws[W_WDD0])
+    body0[0] = x[i, X_Y]
+    body0[1] = x[i, X_Z]
+    body0[2] = x[i, X_VY]
+    body0[3] = x[i, X_VZ]
+    nfn = _setup_events(tb, gr, x, ix, i, n, d, mode, slip, mu, kinds, cpoly, lw, ld)
+    nt = _phase_setup(tb, i, p, d, w0, vcmd, ws[W_WEQ], wc[WC_AMP])
+    return nfn, nt
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sample_at(tb, gr, x, ix, i, ws, w, wd, tau, t_abs, rec, stats):
+    """Write the dense sample at phase time tau (s) of the current piece, internal state
+    w and rate wd there, absolute time t_abs (s)."""
+    n, d, mode, slip, seg, mu, vcmd = _lane_context(tb, gr, x, ix, i)
+    _unpack_w(x, i, n, d, w, vcmd)
+    _body_at(tb, gr, x, ix, i, n, mode, slip, ws[W_BODY0], ws[W_W0], w, wd, tau, mu)
+    x[i, X_T] = t_abs
+    _record_sample(tb, gr, x, ix, i, n, rec, stats)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _exact_piece(tb, gr, x, ix, i, p, nfn, nt, horizon, t_begin, stats, rec, opts, ws, wc, kinds):
+    """Closed-form piece of at most ``horizon`` (s) in phase p: first root of every event
+    function, dense samples, flight extrema and (diagnostics) the energy integrals.
+    Leaves w, w' at the piece end in ws[W_W], ws[W_WD]; returns (piece length (s), event
+    kind or EV_NONE, status)."""
+    n, d, mode, slip, seg, mu, vcmd = _lane_context(tb, gr, x, ix, i)
+    t_now = x[i, X_T]
+    w0 = ws[W_W0]
+    weq = ws[W_WEQ]
+    w = ws[W_W]
+    wd = ws[W_WD]
+    body0 = ws[W_BODY0]
+    cpoly = ws[W_CPOLY : W_CPOLY + MAX_FN, :3]
+    lw = ws[W_LW : W_LW + MAX_FN]
+    ld = ws[W_LD : W_LD + MAX_FN]
+    a = wc[WC_AMP]
+    coef = wc[WC_COEF : WC_COEF + MAX_FN]
+    t_event = horizon
+    kind = EV_NONE
+    _event_coefficients(
+        tb, i, p, d, nt, nfn, cpoly, lw, ld, weq, a, w0, ws[W_WD0], ws[W_WDD0], coef
+    )
+    lam_row = tb.eigen[i, p, EG_LAM]
+    wt_row = tb.phases[i, p, PH_WEIGHT]
+    mag_row = ws[W_ROOT_MAG]
+    abs_lam = ws[W_ROOT_ABS_LAM]
+    for k in range(nfn):
+        root, n_eval = _first_root(
+            cpoly[k, 0],
+            cpoly[k, 1],
+            cpoly[k, 2],
+            coef,
+            k,
+            lam_row,
+            wt_row,
+            nt,
+            t_event,
+            mag_row,
+            abs_lam,
+            t_begin,
+        )
+        stats[i, S_ROOT_ITERATIONS] += n_eval
+        if root == -2.0:
+            return t_event, kind, ERR_ROOT
+        if root >= 0.0 and (kind == EV_NONE or root < t_event):
+            t_event = root
+            kind = kinds[k]
+    # dense samples inside the piece
+    rec_dt = opts[O_REC_DT]
+    if rec.shape[0] > 0 and rec_dt > 0.0:
+        t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
+        while t_s <= t_now + t_event and stats[i, S_REC] < rec.shape[0]:
+            tau = max(t_s - t_now, 0.0)
+            _w_at(tb, i, p, d, nt, weq, a, tau, w, wd)
+            _sample_at(tb, gr, x, ix, i, ws, w, wd, tau, t_now + tau, rec, stats)
+            t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
+    if mode == FLIGHT:
+        _flight_extrema(tb, gr, ix, i, n, p, d, nt, weq, a, body0, t_event, w, wd, x, stats)
+    if opts[O_DIAGNOSTICS] > 0.5:
+        ca = wc[WC_CA]
+        cb = wc[WC_CB]
+        _piece_energy(
+            tb, i, p, n, d, nt, mode, slip, mu, weq, a, w0, vcmd, body0, t_event, ca, cb, stats, x
+        )
+    _w_at(tb, i, p, d, nt, weq, a, t_event, w, wd)
+    return t_event, kind, OK
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _rk4_piece(tb, gr, x, ix, i, p, nfn, horizon, t_begin, stats, rec, opts, ws, kinds):
+    """Fixed-step RK4 piece of at most ``horizon`` (s) in phase p, steps aligned to the
+    horizon, the first sign change of any event function located by bisection. Leaves
+    w, w' at the piece end in ws[W_W], ws[W_WD]; returns (piece length (s), event kind
+    or EV_NONE)."""
+    n, d, mode, slip, seg, mu, vcmd = _lane_context(tb, gr, x, ix, i)
+    t_now = x[i, X_T]
+    w0 = ws[W_W0]
+    w = ws[W_W]
+    wd = ws[W_WD]
+    wd0 = ws[W_WD0]
+    wdd0 = ws[W_WDD0]
+    buf = ws[W_BUF]
+    buf2 = ws[W_BUF2]
+    k1 = ws[W_K1]
+    k2 = ws[W_K2]
+    k3 = ws[W_K3]
+    k4 = ws[W_K4]
+    tmp = ws[W_TMP]
+    wnew = ws[W_WNEW]
+    body0 = ws[W_BODY0]
+    cpoly = ws[W_CPOLY : W_CPOLY + MAX_FN, :3]
+    lw = ws[W_LW : W_LW + MAX_FN]
+    ld = ws[W_LD : W_LD + MAX_FN]
+    prev_val = ws[W_PREV_VAL]
+    val_tol = ws[W_VAL_TOL]
+    rec_dt = opts[O_REC_DT]
+    recording = rec.shape[0] > 0 and rec_dt > 0.0
+    hstep = opts[O_RK4_STEP]
+    t_event = horizon
+    kind = EV_NONE
+    for r in range(d):
+        w[r] = w0[r]
+    tau = 0.0
+    # an event function already at or below zero and falling fires at once
+    for k in range(nfn):
+        prev_val[k] = _event_value(k, cpoly, lw, ld, d, 0.0, w0, wd0)
+        mag = abs(cpoly[k, 0])
+        for r in range(d):
+            mag += abs(lw[k, r] * w0[r]) + abs(ld[k, r] * wd0[r])
+        val_tol[k] = 1e-12 * mag
+        der = cpoly[k, 1]
+        for r in range(d):
+            der += lw[k, r] * wd0[r] + ld[k, r] * wdd0[r]
+        tol0 = 1e-12 * (abs(cpoly[k, 0]) + 1e-30)
+        if t_begin == 0.0 and (prev_val[k] < -tol0 or (prev_val[k] <= tol0 and der < 0.0)):
+            if kind == EV_NONE:
+                kind = kinds[k]
+                t_event = 0.0
+    while kind == EV_NONE and tau < horizon:
+        hs = min(hstep, horizon - tau)
+        if horizon - tau - hs < 1e-3 * hstep:
+            hs = horizon - tau
+        _rk4_step(tb, i, p, d, w, vcmd, hs, wnew, k1, k2, k3, k4, tmp)
+        _rhs(tb, i, p, d, wnew, vcmd, wd)
+        best_theta = hs
+        for k in range(nfn):
+            val = _event_value(k, cpoly, lw, ld, d, tau + hs, wnew, wd)
+            if val <= 0.0 and prev_val[k] >= -val_tol[k]:
+                lo = 0.0
+                hi = hs
+                for _ in range(60):
+                    mid = 0.5 * (lo + hi)
+                    _rk4_step(tb, i, p, d, w, vcmd, mid, tmp, k1, k2, k3, k4, buf)
+                    _rhs(tb, i, p, d, tmp, vcmd, buf2)
+                    if _event_value(k, cpoly, lw, ld, d, tau + mid, tmp, buf2) <= 0.0:
+                        hi = mid
+                    else:
+                        lo = mid
+                if hi < best_theta or kind == EV_NONE:
+                    best_theta = hi
+                    kind = kinds[k]
+            prev_val[k] = val
+        if recording:
+            t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
+            while t_s <= t_now + tau + best_theta and stats[i, S_REC] < rec.shape[0]:
+                sub = max(t_s - t_now - tau, 0.0)
+                _rk4_step(tb, i, p, d, w, vcmd, sub, tmp, k1, k2, k3, k4, buf)
+                _rhs(tb, i, p, d, tmp, vcmd, buf2)
+                _sample_at(
+                    tb, gr, x, ix, i, ws, tmp, buf2, tau + sub, t_now + tau + sub, rec, stats
+                )
+                t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
+        if kind != EV_NONE:
+            _rk4_step(tb, i, p, d, w, vcmd, best_theta, wnew, k1, k2, k3, k4, tmp)
+            tau += best_theta
+            for r in range(d):
+                w[r] = wnew[r]
+            t_event = tau
+            break
+        tau += hs
+        for r in range(d):
+            w[r] = wnew[r]
+        if mode == FLIGHT:
+            _unpack_w(x, i, n, d, w, vcmd)
+            _body_at(tb, gr, x, ix, i, n, mode, slip, body0, w0, w, wd, tau, mu)
+            _note_heights(tb, gr, x, ix, i, n, stats)
+    if kind == EV_NONE:
+        t_event = horizon
+    if mode == FLIGHT:
+        _flight_apex(tb, gr, ix, i, body0, t_event, x, stats)
+    _rhs(tb, i, p, d, w, vcmd, wd)
+    return t_event, kind
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _end_piece(tb, gr, x, ix, i, t_now, t_event, t_stop, kind, stats, ws):
+    """Move the lane to the end of a piece that started at t_now (s) and lasted t_event
+    (s) (w, w' there in ws[W_W], ws[W_WD]); account the piece's airborne or slip time and
+    heights. Returns OK or ERR_NONFINITE."""
+    n, d, mode, slip, seg, mu, vcmd = _lane_context(tb, gr, x, ix, i)
+    _unpack_w(x, i, n, d, ws[W_W], vcmd)
+    _body_at(tb, gr, x, ix, i, n, mode, slip, ws[W_BODY0], ws[W_W0], ws[W_W], ws[W_WD], t_event, mu)
+    if mode == FLIGHT or mode == WALL:
+        stats[i, S_AIRBORNE] += t_event
+        x[i, X_CYC_AIR] += t_event
+    elif mode == SLIP:
+        stats[i, S_SLIP_TIME] += t_event
+    if kind == EV_NONE:
+        x[i, X_T] = t_stop
+    else:
+        x[i, X_T] = t_now + t_event
+    _note_heights(tb, gr, x, ix, i, n, stats)
+    if not (
+        math.isfinite(x[i, X_Y])
+        and math.isfinite(x[i, X_Z])
+        and math.isfinite(x[i, X_VY])
+        and math.isfinite(x[i, X_VZ])
+        and math.isfinite(x[i, X_QD])
+    ):
+        return ERR_NONFINITE
+    return OK
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _apply_event(tb, gr, x, ix, i, kind, stats, evlog, ws):
+    """Apply the event ``kind`` that ended a piece (the event's own map first, then the
+    contact consistency step, docs/model.md Sec. 7.2) and log it; returns a status."""
+    n, d, mode, slip, seg, mu, vcmd = _lane_context(tb, gr, x, ix, i)
+    if kind == EV_TOUCHDOWN:
+        _touchdown(tb, gr, x, ix, i, n, stats)
+    elif kind == EV_AHEAD:
+        _cross_boundary(tb, gr, x, ix, i, n, True, stats)
+    elif kind == EV_BEHIND:
+        _cross_boundary(tb, gr, x, ix, i, n, False, stats)
+    elif kind == EV_LIFTOFF and mode == SLIP:
+        ix[i, I_MODE] = FLIGHT
+        stats[i, S_LIFTOFFS] += 1.0
+    elif kind == EV_OVER:
+        # the foot pressed against the face reached its top: it is over the next segment.
+        # Snap it onto the top (the root is within tolerance of it): a foot found a hair
+        # below would count as touching down while it still rises
+        ix[i, I_SEG] = seg + 1 if ix[i, I_WALL] > 0 else seg - 1
+        x[i, X_Z] = gr.profile[i, G_HEIGHT, ix[i, I_SEG]] + _dot_q(tb, M_EZ, x, i, n, X_Q)
+        ix[i, I_MODE] = FLIGHT
+        ix[i, I_WALL] = 0
+    elif kind == EV_SLIP_STOP:
+        _enter_stick(tb, gr, x, ix, i, n)
+    # stick lift-off and cone events: the consistency step picks flight or slip
+    status = _resolve_contact(
+        tb, gr, x, ix, i, n, d, vcmd, ws[W_W], ws[W_BUF], ws[W_BUF2], ws[W_TMP], stats, kind
+    )
+    row = int(stats[i, S_EVLOG])
+    if row < evlog.shape[0]:
+        evlog[row, L_T] = x[i, X_T]
+        evlog[row, L_KIND] = kind
+        evlog[row, L_MODE] = ix[i, I_MODE]
+        evlog[row, L_FOOT_Y] = x[i, X_Y] - _dot_q(tb, M_EY, x, i, n, X_Q)
+        evlog[row, L_FOOT_Z] = x[i, X_Z] - _dot_q(tb, M_EZ, x, i, n, X_Q)
+        stats[i, S_EVLOG] = row + 1
+    return status
+
+
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc, kinds):
     """Advance lane i to t_stop under the constant command x[VCMD]; returns status."""
-    n = tb.counts[i, C_NMODES]
-    d = tb.counts[i, C_DIM]
-    vcmd = x[i, X_VCMD]
     use_rk4 = opts[O_INTEGRATOR] > 0.5
     max_events = int(opts[O_MAX_EVENTS])
-    diag = opts[O_DIAGNOSTICS] > 0.5
-    rec_dt = opts[O_REC_DT]
-    recording = rec.shape[0] > 0 and rec_dt > 0.0
-    # workspace views
-    w0 = ws[0]
-    weq = ws[1]
-    w = ws[2]
-    wd = ws[3]
-    wd0 = ws[4]
-    wdd0 = ws[5]
-    buf = ws[6]
-    buf2 = ws[7]
-    k1 = ws[8]
-    k2 = ws[9]
-    k3 = ws[10]
-    k4 = ws[11]
-    tmp = ws[12]
-    wnew = ws[13]
-    body0 = ws[14]
-    cpoly = ws[15 : 15 + MAX_FN, :3]
-    lw = ws[15 + MAX_FN : 15 + 2 * MAX_FN]
-    ld = ws[15 + 2 * MAX_FN : 15 + 3 * MAX_FN]
-    a = wc[0]
-    coef = wc[1 : 1 + MAX_FN]
-    ca = wc[1 + MAX_FN]
-    cb = wc[2 + MAX_FN]
     n_events = 0
-    g = tb.scalars[i, T_GRAVITY]
     # events at one and the same instant: after a few, searches start 1 ps later so
     # that the dynamics, not round-off, decide an ambiguous contact (a foot touching a
     # face or the ground with zero relative velocity and acceleration)
@@ -1243,198 +1599,26 @@ def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc
         if horizon <= 0.0:
             x[i, X_T] = t_stop
             return OK
-        mode = ix[i, I_MODE]
-        slip = ix[i, I_SLIP]
-        seg = ix[i, I_SEG]
-        mu = tb.surfaces[i, SF_MU, gr.layout[i, GL_SURF + seg]]
-        p = _phase_index(tb, gr, i, mode, slip, seg)
+        p = _phase_index(tb, gr, i, ix[i, I_MODE], ix[i, I_SLIP], ix[i, I_SEG])
         if tb.counts[i, C_NTERMS + tb.phases.shape[1] + p] == 0:
             return ERR_PHASE
-        _pack_w(x, i, n, d, w0)
-        _rhs(tb, i, p, d, w0, vcmd, wd0)
-        _amul(tb, i, p, d, wd0, wdd0)
-        body0[0] = x[i, X_Y]
-        body0[1] = x[i, X_Z]
-        body0[2] = x[i, X_VY]
-        body0[3] = x[i, X_VZ]
-        nfn = _setup_events(tb, gr, x, ix, i, n, d, mode, slip, mu, kinds, cpoly, lw, ld)
-        nt = _phase_setup(tb, i, p, d, w0, vcmd, weq, a)
-        t_event = horizon
-        kind = EV_NONE
+        nfn, nt = _start_piece(tb, gr, x, ix, i, p, ws, wc, kinds)
         t_begin = 1e-12 if same_instant >= 3 else 0.0
-        if not use_rk4:
-            _event_coefficients(tb, i, p, d, nt, nfn, cpoly, lw, ld, weq, a, w0, wd0, wdd0, coef)
-            for k in range(nfn):
-                root, n_eval = _first_root(
-                    cpoly[k, 0],
-                    cpoly[k, 1],
-                    cpoly[k, 2],
-                    coef,
-                    k,
-                    tb.eigen[i, p, EG_LAM],
-                    tb.phases[i, p, PH_WEIGHT],
-                    nt,
-                    t_event,
-                    ws[17 + 3 * MAX_FN],
-                    ws[18 + 3 * MAX_FN],
-                    t_begin,
-                )
-                stats[i, S_ROOT_ITERATIONS] += n_eval
-                if root == -2.0:
-                    return ERR_ROOT
-                if root >= 0.0 and (kind == EV_NONE or root < t_event):
-                    t_event = root
-                    kind = kinds[k]
-            # dense samples inside the piece
-            if recording:
-                t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
-                while t_s <= t_now + t_event and stats[i, S_REC] < rec.shape[0]:
-                    tau = max(t_s - t_now, 0.0)
-                    _w_at(tb, i, p, d, nt, weq, a, tau, w, wd)
-                    _unpack_w(x, i, n, d, w, vcmd)
-                    _body_at(tb, gr, x, ix, i, n, mode, slip, body0, w0, w, wd, tau, mu)
-                    x[i, X_T] = t_now + tau
-                    _record_sample(tb, gr, x, ix, i, n, rec, stats)
-                    t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
-            if mode == FLIGHT:
-                _flight_extrema(tb, gr, ix, i, n, p, d, nt, weq, a, body0, t_event, w, wd, x, stats)
-            if diag:
-                _piece_energy(
-                    tb,
-                    i,
-                    p,
-                    n,
-                    d,
-                    nt,
-                    mode,
-                    slip,
-                    mu,
-                    weq,
-                    a,
-                    w0,
-                    vcmd,
-                    body0,
-                    t_event,
-                    ca,
-                    cb,
-                    stats,
-                    x,
-                )
-            _w_at(tb, i, p, d, nt, weq, a, t_event, w, wd)
+        if use_rk4:
+            t_event, kind = _rk4_piece(
+                tb, gr, x, ix, i, p, nfn, horizon, t_begin, stats, rec, opts, ws, kinds
+            )
         else:
-            # fixed-step RK4 with switch alignment and bisection event localisation
-            hstep = opts[O_RK4_STEP]
-            for r in range(d):
-                w[r] = w0[r]
-            tau = 0.0
-            prev_val = ws[15 + 3 * MAX_FN]
-            val_tol = ws[16 + 3 * MAX_FN]
-            for k in range(nfn):
-                prev_val[k] = _event_value(k, cpoly, lw, ld, d, 0.0, w0, wd0)
-                mag = abs(cpoly[k, 0])
-                for r in range(d):
-                    mag += abs(lw[k, r] * w0[r]) + abs(ld[k, r] * wd0[r])
-                val_tol[k] = 1e-12 * mag
-                der = cpoly[k, 1]
-                for r in range(d):
-                    der += lw[k, r] * wd0[r] + ld[k, r] * wdd0[r]
-                tol0 = 1e-12 * (abs(cpoly[k, 0]) + 1e-30)
-                if t_begin == 0.0 and (prev_val[k] < -tol0 or (prev_val[k] <= tol0 and der < 0.0)):
-                    if kind == EV_NONE:
-                        kind = kinds[k]
-                        t_event = 0.0
-            while kind == EV_NONE and tau < horizon:
-                hs = min(hstep, horizon - tau)
-                if horizon - tau - hs < 1e-3 * hstep:
-                    hs = horizon - tau
-                _rk4_step(tb, i, p, d, w, vcmd, hs, wnew, k1, k2, k3, k4, tmp)
-                _rhs(tb, i, p, d, wnew, vcmd, wd)
-                best_theta = hs
-                for k in range(nfn):
-                    val = _event_value(k, cpoly, lw, ld, d, tau + hs, wnew, wd)
-                    if val <= 0.0 and prev_val[k] >= -val_tol[k]:
-                        lo = 0.0
-                        hi = hs
-                        for _ in range(60):
-                            mid = 0.5 * (lo + hi)
-                            _rk4_step(tb, i, p, d, w, vcmd, mid, tmp, k1, k2, k3, k4, buf)
-                            _rhs(tb, i, p, d, tmp, vcmd, buf2)
-                            if _event_value(k, cpoly, lw, ld, d, tau + mid, tmp, buf2) <= 0.0:
-                                hi = mid
-                            else:
-                                lo = mid
-                        if hi < best_theta or kind == EV_NONE:
-                            best_theta = hi
-                            kind = kinds[k]
-                    prev_val[k] = val
-                if recording:
-                    t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
-                    while t_s <= t_now + tau + best_theta and stats[i, S_REC] < rec.shape[0]:
-                        sub = max(t_s - t_now - tau, 0.0)
-                        _rk4_step(tb, i, p, d, w, vcmd, sub, tmp, k1, k2, k3, k4, buf)
-                        _rhs(tb, i, p, d, tmp, vcmd, buf2)
-                        _unpack_w(x, i, n, d, tmp, vcmd)
-                        _body_at(
-                            tb, gr, x, ix, i, n, mode, slip, body0, w0, tmp, buf2, tau + sub, mu
-                        )
-                        x[i, X_T] = t_now + tau + sub
-                        _record_sample(tb, gr, x, ix, i, n, rec, stats)
-                        t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
-                if kind != EV_NONE:
-                    _rk4_step(tb, i, p, d, w, vcmd, best_theta, wnew, k1, k2, k3, k4, tmp)
-                    tau += best_theta
-                    for r in range(d):
-                        w[r] = wnew[r]
-                    t_event = tau
-                    break
-                tau += hs
-                for r in range(d):
-                    w[r] = wnew[r]
-                if mode == FLIGHT:
-                    _unpack_w(x, i, n, d, w, vcmd)
-                    _body_at(tb, gr, x, ix, i, n, mode, slip, body0, w0, w, wd, tau, mu)
-                    _note_heights(tb, gr, x, ix, i, n, stats)
-            if kind == EV_NONE:
-                t_event = horizon
-            if mode == FLIGHT:
-                vz0 = body0[3]
-                t_apex = vz0 / g if g > 0.0 else 0.0
-                if 0.0 < t_apex < t_event:
-                    com = (
-                        body0[1]
-                        + vz0 * t_apex
-                        - 0.5 * g * t_apex * t_apex
-                        - gr.profile[i, G_HEIGHT, seg]
-                    )
-                    if com > stats[i, S_COM_MAX]:
-                        stats[i, S_COM_MAX] = com
-                    if com > x[i, X_CYC_APEX]:
-                        x[i, X_CYC_APEX] = com
-            _rhs(tb, i, p, d, w, vcmd, wd)
-        # move the state to the end of the piece
-        _unpack_w(x, i, n, d, w, vcmd)
-        _body_at(tb, gr, x, ix, i, n, mode, slip, body0, w0, w, wd, t_event, mu)
-        if mode == FLIGHT or mode == WALL:
-            stats[i, S_AIRBORNE] += t_event
-            x[i, X_CYC_AIR] += t_event
-        elif mode == SLIP:
-            stats[i, S_SLIP_TIME] += t_event
-        if kind == EV_NONE:
-            x[i, X_T] = t_stop
-        else:
-            x[i, X_T] = t_now + t_event
-        _note_heights(tb, gr, x, ix, i, n, stats)
-        if not (
-            math.isfinite(x[i, X_Y])
-            and math.isfinite(x[i, X_Z])
-            and math.isfinite(x[i, X_VY])
-            and math.isfinite(x[i, X_VZ])
-            and math.isfinite(x[i, X_QD])
-        ):
-            return ERR_NONFINITE
+            t_event, kind, status = _exact_piece(
+                tb, gr, x, ix, i, p, nfn, nt, horizon, t_begin, stats, rec, opts, ws, wc, kinds
+            )
+            if status != OK:
+                return status
+        status = _end_piece(tb, gr, x, ix, i, t_now, t_event, t_stop, kind, stats, ws)
+        if status != OK:
+            return status
         if kind == EV_NONE:
             return OK
-        # apply the event
         t_abs = x[i, X_T]
         same_instant = same_instant + 1 if t_abs == last_event_t else 0
         last_event_t = t_abs
@@ -1444,32 +1628,7 @@ def _run_interval(tb, gr, x, ix, i, t_stop, stats, rec, cyc, evlog, opts, ws, wc
             stats[i, S_MAX_EVENTS_HALF] = n_events
         if n_events > max_events:
             return ERR_EVENT_CAP
-        if kind == EV_TOUCHDOWN:
-            _touchdown(tb, gr, x, ix, i, n, stats)
-        elif kind == EV_AHEAD:
-            _cross_boundary(tb, gr, x, ix, i, n, True, stats)
-        elif kind == EV_BEHIND:
-            _cross_boundary(tb, gr, x, ix, i, n, False, stats)
-        elif kind == EV_LIFTOFF and mode == SLIP:
-            ix[i, I_MODE] = FLIGHT
-            stats[i, S_LIFTOFFS] += 1.0
-        elif kind == EV_OVER:
-            # the foot pressed against the face reached its top: it is over the next segment
-            ix[i, I_SEG] = seg + 1 if ix[i, I_WALL] > 0 else seg - 1
-            ix[i, I_MODE] = FLIGHT
-            ix[i, I_WALL] = 0
-        elif kind == EV_SLIP_STOP:
-            _enter_stick(tb, gr, x, ix, i, n)
-        # stick lift-off and cone events: the consistency step picks flight or slip
-        status = _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, tmp, stats, kind)
-        row = int(stats[i, S_EVLOG])
-        if row < evlog.shape[0]:
-            evlog[row, L_T] = x[i, X_T]
-            evlog[row, L_KIND] = kind
-            evlog[row, L_MODE] = ix[i, I_MODE]
-            evlog[row, L_FOOT_Y] = x[i, X_Y] - _dot_q(tb, M_EY, x, i, n, X_Q)
-            evlog[row, L_FOOT_Z] = x[i, X_Z] - _dot_q(tb, M_EZ, x, i, n, X_Q)
-            stats[i, S_EVLOG] = row + 1
+        status = _apply_event(tb, gr, x, ix, i, kind, stats, evlog, ws)
         if status != OK:
             return status
 
@@ -1565,7 +1724,8 @@ def _close_cycle(x, i, stats, cyc):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _leg_at_rest(tb, gr, x, ix, i, n, d, vcmd_before, w, buf):
-    """model.md 10: in stance and the leg's deviation energy below 0.05^2 of reference."""
+    """docs/model.md Sec. 10.3: in stance and the leg's deviation energy below 0.05^2 of
+    reference."""
     if ix[i, I_MODE] != STICK and ix[i, I_MODE] != SLIP:
         return False
     _pack_w(x, i, n, d, w)
@@ -1625,7 +1785,7 @@ def _advance_lane(
         stats[i, S_SWITCHES] += 1.0
         x[i, X_VCMD] = level
         st = _resolve_contact(
-            tb, gr, x, ix, i, n, d, level, ws[2], ws[6], ws[7], ws[12], stats, EV_NONE
+            tb, gr, x, ix, i, n, d, level, ws[W_W], ws[W_BUF], ws[W_BUF2], ws[W_TMP], stats, EV_NONE
         )
         if st != OK:
             status[i] = st
@@ -1656,7 +1816,7 @@ def _advance_lane(
         theta = 0.0 if up else math.pi
         old = x[i, X_VCMD]
         new = volt_v if up else -volt_v
-        at_rest = _leg_at_rest(tb, gr, x, ix, i, n, d, old, ws[2], ws[6])
+        at_rest = _leg_at_rest(tb, gr, x, ix, i, n, d, old, ws[W_W], ws[W_BUF])
         if up:
             stats[i, S_UP] += 1.0
             if at_rest:
@@ -1670,7 +1830,7 @@ def _advance_lane(
         stats[i, S_SWITCHES] += 1.0
         x[i, X_VCMD] = new
         st = _resolve_contact(
-            tb, gr, x, ix, i, n, d, new, ws[2], ws[6], ws[7], ws[12], stats, EV_NONE
+            tb, gr, x, ix, i, n, d, new, ws[W_W], ws[W_BUF], ws[W_BUF2], ws[W_TMP], stats, EV_NONE
         )
         if st != OK:
             status[i] = st
