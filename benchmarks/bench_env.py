@@ -53,8 +53,9 @@ def vector(n, native, steps=60, drive=RUN):
     if native:
         venv = gym.make_vec("MilliGait-v0", num_envs=n, course="flat", max_episode_steps=10**6)
     else:
-        venv = gym.vector.SyncVectorEnv([lambda: gym.make("MilliGait-v0", course="flat",
-                                                          max_episode_steps=10**6)] * n)
+        venv = gym.vector.SyncVectorEnv(
+            [lambda: gym.make("MilliGait-v0", course="flat", max_episode_steps=10**6)] * n
+        )
     venv.reset(seed=0)
     probe = gym.make("MilliGait-v0")
     return steps_per_s(venv, np.tile(probe.unwrapped.to_normalized(*drive), (n, 1)), steps, n)
@@ -66,8 +67,9 @@ def sb3(n=16, steps=60, dummy=False):
     from milligym.envs.sb3 import MilliGaitSB3VecEnv
 
     if dummy:
-        venv = DummyVecEnv([lambda: gym.make("MilliGait-v0", course="flat",
-                                             max_episode_steps=10**6)] * n)
+        venv = DummyVecEnv(
+            [lambda: gym.make("MilliGait-v0", course="flat", max_episode_steps=10**6)] * n
+        )
     else:
         venv = MilliGaitSB3VecEnv(num_envs=n, seed=0, course="flat", max_episode_steps=10**6)
     venv.reset()
@@ -92,8 +94,10 @@ def main() -> None:
     hop = single(HOP)
     run = single(RUN)
     print(f"gym.make env.step, hopping (11.7 Hz/170 V):   {hop:8.0f} steps/s")
-    print(f"gym.make env.step, running (216 Hz/60 V):     {run:8.0f} steps/s   target >= 5000  "
-          f"{'PASS' if run >= 5000 else 'MISS'}")
+    print(
+        f"gym.make env.step, running (216 Hz/60 V):     {run:8.0f} steps/s   target >= 5000  "
+        f"{'PASS' if run >= 5000 else 'MISS'}"
+    )
     for n in (1, 16, 64, 256):
         native = vector(n, True)
         line = f"make_vec native N={n:<4d} (running):          {native:8.0f} steps/s"
@@ -105,11 +109,15 @@ def main() -> None:
                 line += f"  target >= 10x  {'PASS' if ratio >= 10 else 'MISS'}"
         print(line)
     adapter, dummy = sb3(), sb3(dummy=True)
-    print(f"SB3 adapter N=16 vs DummyVecEnv:              {adapter:8.0f} vs {dummy:.0f} steps/s "
-          f"({adapter / dummy:.1f}x)")
+    print(
+        f"SB3 adapter N=16 vs DummyVecEnv:              {adapter:8.0f} vs {dummy:.0f} steps/s "
+        f"({adapter / dummy:.1f}x)"
+    )
     ms = frame_ms()
-    print(f"rgb_array frame:                              {ms:8.2f} ms   target <= 5 ms  "
-          f"{'PASS' if ms <= 5 else 'MISS'}")
+    print(
+        f"rgb_array frame:                              {ms:8.2f} ms   target <= 5 ms  "
+        f"{'PASS' if ms <= 5 else 'MISS'}"
+    )
 
 
 if __name__ == "__main__":

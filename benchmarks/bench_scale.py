@@ -28,8 +28,17 @@ from milligym.analysis.gait_map import gait_map
 from milligym.backends import LocalBackend, RayBackend
 from milligym.physics.sweep import DEFAULT_CHUNK
 
-FIELDS = ("speed_mps", "speed_sd_mps", "jump_m", "clearance_m", "clearance_p95_m", "power_w",
-          "eta", "gait", "hop_fraction")
+FIELDS = (
+    "speed_mps",
+    "speed_sd_mps",
+    "jump_m",
+    "clearance_m",
+    "clearance_p95_m",
+    "power_w",
+    "eta",
+    "gait",
+    "hop_fraction",
+)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -45,8 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     freqs, volts = np.geomspace(1.0, 400.0, side), np.linspace(10.0, 200.0, side)
     cells = side * side
     lanes = cells * args.seeds
-    sweep = {"seeds": args.seeds, "window_s": args.window_s, "chunk": args.chunk,
-             "progress": False}
+    sweep = {"seeds": args.seeds, "window_s": args.window_s, "chunk": args.chunk, "progress": False}
 
     gait_map("biped", freqs[:3], volts[:2], seeds=1, progress=False)  # JIT cache load
     t0 = time.perf_counter()
@@ -59,8 +67,15 @@ def main(argv: list[str] | None = None) -> int:
     with ray_backend:
         t0 = time.perf_counter()
         # one small chunk per worker: worker processes start and load the numba cache
-        gait_map("biped", freqs[:2], volts[: 2 * args.cpus], seeds=1, chunk=2,
-                 backend=ray_backend, progress=False)
+        gait_map(
+            "biped",
+            freqs[:2],
+            volts[: 2 * args.cpus],
+            seeds=1,
+            chunk=2,
+            backend=ray_backend,
+            progress=False,
+        )
         warm_s = time.perf_counter() - t0
         t0 = time.perf_counter()
         remote = gait_map("biped", freqs, volts, backend=ray_backend, **sweep)
@@ -100,18 +115,28 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         print(json.dumps(numbers, indent=2))
         return 0 if identical else 1
-    print(f"gait-map sweep: {cells} cells x {args.seeds} seeds = {lanes} lanes, "
-          f"{n_chunks} chunks of {args.chunk}, {args.cpus} cores")
+    print(
+        f"gait-map sweep: {cells} cells x {args.seeds} seeds = {lanes} lanes, "
+        f"{n_chunks} chunks of {args.chunk}, {args.cpus} cores"
+    )
     print(f"  local : {local_s:7.2f} s  {lanes / local_s:8.1f} lanes/s")
-    print(f"  ray   : {ray_s:7.2f} s  {lanes / ray_s:8.1f} lanes/s  (cluster start "
-          f"{start_s:.1f} s, worker warm-up {warm_s:.1f} s, not included)")
-    print(f"  ray overhead vs local: {100 * numbers['ray_overhead']:.1f} % (target < 20 %); "
-          f"with start-up and warm-up: {100 * numbers['ray_overhead_with_startup']:.1f} %")
+    print(
+        f"  ray   : {ray_s:7.2f} s  {lanes / ray_s:8.1f} lanes/s  (cluster start "
+        f"{start_s:.1f} s, worker warm-up {warm_s:.1f} s, not included)"
+    )
+    print(
+        f"  ray overhead vs local: {100 * numbers['ray_overhead']:.1f} % (target < 20 %); "
+        f"with start-up and warm-up: {100 * numbers['ray_overhead_with_startup']:.1f} %"
+    )
     print(f"  identical results: {identical}")
-    print(f"  per chunk: {chunk_s.mean():.3f} s compute (p95 {numbers['chunk_s_p95']:.3f} s), "
-          f"{overhead_per_chunk * 1e3:.1f} ms scheduling")
-    print(f"  expected 1,000,000 cells x {args.seeds} seeds on {big_cores} cores: "
-          f"{big_chunks} chunks -> {expected_s:.0f} s ({expected_s / 60:.1f} min)")
+    print(
+        f"  per chunk: {chunk_s.mean():.3f} s compute (p95 {numbers['chunk_s_p95']:.3f} s), "
+        f"{overhead_per_chunk * 1e3:.1f} ms scheduling"
+    )
+    print(
+        f"  expected 1,000,000 cells x {args.seeds} seeds on {big_cores} cores: "
+        f"{big_chunks} chunks -> {expected_s:.0f} s ({expected_s / 60:.1f} min)"
+    )
     return 0 if identical else 1
 
 

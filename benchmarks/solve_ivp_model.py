@@ -2,7 +2,7 @@
 
 This is an independent reference for milligym's exact integrator (and the baseline of the
 speed comparison in ``bench_physics.py``). It uses nothing from milligym but the robot's
-parameters, and follows /work/shared/design/model.md for a single leg mode:
+parameters, and follows docs/model.md for a single leg mode:
 
 * flight (Sec. 5): ``M y'' = 0, M z'' = -M g, m q'' + b q' + k q = u``; state
   ``(y, z, vy, vz, q, qd)``;
@@ -23,7 +23,7 @@ parameters, and follows /work/shared/design/model.md for a single leg mode:
 * initial condition: at rest in stance at the zero-voltage equilibrium ``q = -M g e_z / k``
   at ``t = 0``; the first half period is at ``+u0``.
 
-Metrics follow milligym's averaging window (model.md Sec. 10): whole periods after
+Metrics follow milligym's averaging window (docs/model.md Sec. 10): whole periods after
 ``max(2 periods, 0.2 s)``; jump height = max - min CoM height over the window (the maximum
 from a flight apex event ``vz = 0``, extrema in stance from ``qd = 0`` events, plus every
 piece end point), mean speed = CoM y progress / window length.

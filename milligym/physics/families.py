@@ -61,7 +61,7 @@ def _mode_from_pinned(
     """A leg mode whose pinned-foot frequency alone would be ``pinned_hz``.
 
     ``angle_deg`` is the foot direction measured from horizontal: e = (cos a, sin a),
-    so 90 deg is the vertical mode of model.md and -10 deg points 10 deg below
+    so 90 deg is the vertical mode of docs/model.md and -10 deg points 10 deg below
     horizontal. Stiffness k = (m + M |e|^2) (2 pi f_pinned)^2, damping ratio of the
     free (flight) mode ``zeta``.
     """

@@ -1,4 +1,4 @@
-"""Gait labels from per-period statistics (model.md Sec. 10).
+"""Gait labels from per-period statistics (docs/model.md Sec. 10).
 
 * ``stand``: never airborne.
 * ``hop`` (the paper's region 1): at every square-wave up-switch the robot is in stance

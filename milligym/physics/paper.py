@@ -9,11 +9,11 @@ from milligym.physics.robot import Robot
 
 
 def table2() -> Robot:
-    """The two-leg robot of the paper's Table 2, taken at face value (model.md).
+    """The two-leg robot of the paper's Table 2, taken at face value (docs/model.md).
 
     Source (Table 2): mass 0.49 g, height 3.2 mm, length 11 mm, PZT capacitance 4 nF,
     resonant frequency 923 Hz, damping ratio 0.12, CoR 0.588, mode angle 10 deg,
-    Phi_u = 1.04 and Phi_g = 0.012 at 120 V. Implied (model.md 9): mass ratio
+    Phi_u = 1.04 and Phi_g = 0.012 at 120 V. Implied (docs/model.md Sec. 9): mass ratio
     0.012 / 0.04 = 0.30, z_eq(120 V) = 24.3 um, u0(120 V) = 26 M g. Experiments ran up to
     200 V. Single leg mode, no-slip stance and impacts (the paper's model). Nothing fitted.
     """
@@ -32,7 +32,7 @@ def table2() -> Robot:
         max_voltage_v=200.0,
         body_length_m=11e-3,
         body_height_m=3.2e-3,
-        source="Qu, Zhang, Oldham 2018, Table 2 (paper-faithful, model.md)",
+        source="Qu, Zhang, Oldham 2018, Table 2 (paper-faithful, docs/model.md)",
     )
 
 

@@ -1,7 +1,7 @@
 """Robot parameters: the lumped hybrid model of Qu, Zhang and Oldham (2018), Sec. 3.
 
 A :class:`Robot` is a rigid body of mass ``M`` carrying ``n`` elastic leg modes (the
-collective reading of model.md: each mode describes the whole, identically moving, leg
+collective reading of docs/model.md: each mode describes the whole, identically moving, leg
 set). Mode ``i`` has modal mass ``m_i``, stiffness ``k_i``, damping ``b_i``, actuation
 gain ``kappa_i`` (modal force per volt) and foot direction ``e_i = (e_y, e_z)``: the foot
 sits at ``(y - sum e_iy q_i, z - sum e_iz q_i)``. Everything is SI. Objects are frozen;
@@ -229,7 +229,7 @@ class Robot:
     ) -> Robot:
         """Build a single-mode robot from the paper's non-dimensional groups.
 
-        The groups are tied by the identity ``phi_u - 1 = phi_g / mass_ratio`` (model.md
+        The groups are tied by the identity ``phi_u - 1 = phi_g / mass_ratio`` (docs/model.md
         Sec. 9): give two of ``(phi_u, phi_g, mass_ratio)`` and the third is implied; if
         all three are given they must agree to 1e-6 relative, else ``ValueError`` reports
         the implied value. Dimensional values follow with ``omega_n = 2 pi f_n``,
@@ -277,7 +277,7 @@ class Robot:
     def groups(self, voltage_v: float | None = None) -> NondimGroups:
         """Non-dimensional groups of mode 1 at ``voltage_v`` (default: reference voltage).
 
-        Dimensional parameters are fixed, so the groups change with voltage (model.md 9).
+        Dimensional parameters are fixed, so the groups change with voltage (docs/model.md Sec. 9).
         """
         volts = (
             self.reference_voltage_v
@@ -335,7 +335,7 @@ class Robot:
     ) -> Robot:
         """A fabrication realisation: each named parameter times ``1 + sd * N(0, 1)``.
 
-        The paper's "5 % resolution error" (model.md 11.14) is the default: independent
+        The paper's "5 % resolution error" (docs/model.md Sec. 11.14) is the default: independent
         Gaussian factors with ``sd = spread_sd`` on every mode's stiffness and damping.
         ``parameters`` may name any of ``SPREAD_PARAMETERS``. Factors below 0.2 (more than
         4 sd at the default) are redrawn so that no parameter changes sign; a drawn CoR

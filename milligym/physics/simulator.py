@@ -68,7 +68,7 @@ class PeriodStats:
 
 @dataclass(frozen=True)
 class SimulationResult:
-    """Outcome of :func:`simulate`; metrics over the averaging window (model.md 10)."""
+    """Outcome of :func:`simulate`; metrics over the averaging window (docs/model.md Sec. 10)."""
 
     robot: Robot
     frequency_hz: float
@@ -329,7 +329,7 @@ def simulate(
     """Simulate constant excitation from rest and summarise it.
 
     Metrics are over whole forcing periods after a transient of max(2 periods, 0.2 s)
-    (model.md 10); ``energy_j`` is the charging energy of the whole run. ``seed`` draws
+    (docs/model.md Sec. 10); ``energy_j`` is the charging energy of the whole run. ``seed`` draws
     a fabrication realisation (5 % sd on stiffness and damping by default); ``None``
     simulates the nominal robot. ``record`` keeps a dense trajectory (every
     ``record_dt_s``, default 1/50 of the forcing period capped at 0.2 ms).

@@ -174,7 +174,7 @@ def plot_fig4(ctx: Context, name: str, robot: Robot, sweeps: dict[float, Ensembl
         + " and ".join(f"{v:g} V" for v in volts)
         + f"; grey dots are the {ctx.settings.n_seeds} fabrication realisations, the black "
         "line their mean ± sd, the dashed line the nominal robot; background colour is "
-        "the majority gait (model.md 10); red markers are the paper's numbers.",
+        "the majority gait (docs/model.md Sec. 10); red markers are the paper's numbers.",
     )
 
 

@@ -18,7 +18,7 @@ TOL_ENERGY = 0.02  # an energy/power number: arithmetic from C and V, no mechani
 TOL_ETA = 0.30  # cost of transport: inherits the speed error and the energy reading
 TOL_RATIO = 0.25  # a trend ratio read from a paper figure
 
-#: Why the model misses a paper number (model.md Secs. 10-11). Checks cite them by key;
+#: Why the model misses a paper number (docs/model.md Secs. 10-11). Checks cite them by key;
 #: the report lists each cited reason once, numbered in order of first citation.
 REASONS: dict[str, str] = {
     "jump-voltage": (
@@ -40,21 +40,25 @@ REASONS: dict[str, str] = {
     "high-frequency": (
         "At 200 Hz the single-mode table2 model is far below its stance resonance "
         "(f_s = 502 Hz, Omega = 0.22), while the paper calls ~200 Hz 'resonant running' "
-        "(model.md 11.1: f_n = 923 Hz is kept, the paper's Omega values carry a 2 pi slip). "
+        "(docs/model.md Sec. 11.1: f_n = 923 Hz is kept, the paper's Omega values carry a 2 pi "
+        "slip). "
         "Higher leg modes are absent (assumption A2). The unstated tangential impact law "
-        "matters most: with the paper-consistent no-slip impacts (mu_imp = inf, model.md "
-        "11.7) every landing stops the foot; frictionless impacts give ~2.5x the speed "
+        "matters most: with the paper-consistent no-slip impacts (mu_imp = inf, docs/model.md "
+        "Sec. 11.7) a landing stops the foot unless stopping it would pull (Sec. 7.3.1); "
+        "frictionless impacts give ~2.5x the speed "
         "(sensitivity table)."
     ),
     "two-pi": (
-        "model.md 11.1: with f_n = 923 Hz the paper's Omega values (hop below Omega ~ 0.1 at "
+        "docs/model.md Sec. 11.1: with f_n = 923 Hz the paper's Omega values (hop below Omega ~ "
+        "0.1 at "
         "~10-15 Hz) only fit if Omega was computed as 2 pi f / f_n[Hz] (a 2 pi slip: "
         "2 pi x 15 Hz / 923 = 0.10). The true Omega = f / f_n of the model's hop limit is "
         "~0.02. The paper also does not state the voltage of its transition; the model's "
         "hop limit falls with voltage (100/160/200 V values in the notes)."
     ),
     "region3": (
-        "model.md 11.1: in this single-mode reading no uniform-bouncing region appears near "
+        "docs/model.md Sec. 11.1: in this single-mode reading no uniform-bouncing region appears "
+        "near "
         "resonance; with f_n = 923 Hz the paper's Omega > 0.5 means f > 462 Hz, where the "
         "no-slip model bounces irregularly."
     ),
@@ -65,7 +69,8 @@ REASONS: dict[str, str] = {
         "such resonant bouncing."
     ),
     "energy": (
-        "model.md 11.3: eq. 20 says E1 = 1/2 C V^2 per switch ('literal'), but the quoted "
+        "docs/model.md Sec. 11.3: eq. 20 says E1 = 1/2 C V^2 per switch ('literal'), but the "
+        "quoted "
         "3.2 uJ at 20 V and 46 mW at 200 Hz/120 V are 1/2 C (2V)^2 per switch of the +/-V "
         "square wave ('bipolar'); 819 uJ per jump equals 4 bipolar switch energies (a "
         "period has 2), or the bipolar power 2 f 1/2 C (2V)^2 = 819 uW read 'per second'; "
@@ -84,7 +89,8 @@ REASONS: dict[str, str] = {
     ),
     "mems": (
         "Psi_z,max depends only on the non-dimensional groups (Phi_u = 1.1, Phi_g = 0.018, "
-        "zeta, alpha, phi, mu): the collective reading (model.md 11.6) gives a smaller jump "
+        "zeta, alpha, phi, mu): the collective reading (docs/model.md Sec. 11.6) gives a smaller "
+        "jump "
         "than the paper's 28 (the per-leg reading gives ~24). The preset's f_n = 440 Hz was "
         "inferred assuming Psi = 28 <-> 2 mm (z_eq = 71 um), so the jump in mm inherits the "
         "Psi deficit."
@@ -149,7 +155,7 @@ class Settings:
     Attributes:
         quick: coarse grids and fewer seeds (a smoke run, < ~60 s).
         n_seeds: fabrication realisations for chaotic numbers (>= 8).
-        transition_seeds: realisations for the hop->run 50 % point (model.md 10: 8).
+        transition_seeds: realisations for the hop->run 50 % point (docs/model.md Sec. 10: 8).
         duration_s: minimum simulated time of every point (s); the window spans at least
             ``min_window_periods`` forcing periods after the transient.
         min_window_periods: whole periods in the averaging window at least.

@@ -111,9 +111,10 @@ class Ensemble:
 class Integrity:
     """Kernel health counters summed over every lane a validation run simulated.
 
-    ``ke_gain`` (impacts that increased kinetic energy) and ``cone_fail`` (no-slip impacts
-    whose sticking impulse would pull) should stay 0 (kernels.S_KE_GAIN, S_CONE_FAIL;
-    model.md 7); ``max_events_half`` is the largest event count inside one half period.
+    ``ke_gain`` (impacts that increased kinetic energy) must stay 0; ``cone_fail`` counts
+    no-slip impacts whose sticking impulse would pull, resolved by the limit law of
+    docs/model.md Sec. 7.3.1 (kernels.S_KE_GAIN, S_CONE_FAIL); ``max_events_half`` is the largest
+    event count inside one half period.
     ``failures`` counts failed lanes per "robot: error" and ``examples`` keeps the first
     full message of each.
     """

@@ -1,5 +1,6 @@
 """Energy and cost of transport of the two-leg robots (Secs. 6.1-6.2, Table 1), under both
-energy conventions (model.md 11.3): the table :func:`energy_rows`, judged per convention."""
+energy conventions (docs/model.md Sec. 11.3): the table :func:`energy_rows`, judged per
+convention."""
 
 from __future__ import annotations
 
@@ -96,7 +97,7 @@ def cost_of_transport_at(
             f"this convention needs {needed * MM:.3g} mm/s to give {paper:g}. "
         )
         if runs.convention == "bipolar":
-            why += "The bipolar power is 4x the literal one (model.md 11.3)."
+            why += "The bipolar power is 4x the literal one (docs/model.md Sec. 11.3)."
         elif frequency_hz > 50:
             why += (
                 "The literal reading fits eta at 2 Hz; at 200 Hz eta inherits the "

@@ -133,7 +133,7 @@ def parametric_study(ctx: Context, name: str) -> Section:
         f"Built with Robot.from_groups at {name}'s other values (zeta = {g.zeta:.3g}, "
         f"alpha = {g.cor:g}, f_n = {f_n:g} Hz, M = {base.mass_kg * 1e3:g} g) with the mass "
         f"ratio held at {name}'s implied mu = {mu:.3g}: the identity Phi_u - 1 = Phi_g / mu "
-        "(model.md 9) then fixes Phi_g = 1 / (R - 1/mu) and Phi_u = R Phi_g for a ratio "
+        "(docs/model.md Sec. 9) then fixes Phi_g = 1 / (R - 1/mu) and Phi_u = R Phi_g for a ratio "
         "R = Phi_u/Phi_g (equivalently, R = u0 / (m g) is the drive voltage in disguise). "
         f"Jump: nominal robot at 2 Hz, {volts:g} V. Running speed: for each angle and "
         f"ratio, the ensemble-mean speed ({s.band_seeds} seeds) at {s.band_points} "

@@ -124,7 +124,7 @@ def best_cost_of_transport(convention: str) -> Callable[[MultiLegRuns], Measured
             note="Drive of the sweep's best ensemble-mean eta (eq. 21).",
             why=""
             if convention == "literal"
-            else "The bipolar power is 4x the literal one (model.md 11.3); the fit "
+            else "The bipolar power is 4x the literal one (docs/model.md Sec. 11.3); the fit "
             "targets 0.117 / 4 in this reading.",
         )
 
@@ -169,7 +169,7 @@ MULTI_LEG_ROWS: tuple[CheckRow, ...] = (
         top_speed,
         tol_rel=TOL_EXP,
     ),
-    # the paper's 0.117 fits the literal reading (model.md 11.3); the quadruped is assumed
+    # the paper's 0.117 fits the literal reading (docs/model.md Sec. 11.3); the quadruped is assumed
     # to match the hexapod
     *(
         ValueRow(

@@ -34,7 +34,7 @@ def sensitivity_section(ctx: Context, name: str) -> Section:
     g = base.groups()
     variants.append(
         (
-            "unit mode vector (sin phi, cos phi) (model.md 11.5)",
+            "unit mode vector (sin phi, cos phi) (docs/model.md Sec. 11.5)",
             Robot.from_groups(
                 phi_u=g.phi_u,
                 phi_g=g.phi_g,

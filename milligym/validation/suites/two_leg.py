@@ -54,7 +54,7 @@ def fig4_sweep(ctx: Context, name: str, robot: Robot) -> dict[float, Ensemble]:
 
 
 def transition_sweep(ctx: Context, name: str, robot: Robot) -> dict[float, Ensemble]:
-    """Linear grids from 1 Hz for the hop->non-hop transition (model.md 10)."""
+    """Linear grids from 1 Hz for the hop->non-hop transition (docs/model.md Sec. 10)."""
     s = ctx.settings
     freqs = np.arange(1.0, s.transition_max_hz + 1e-9, s.transition_step_hz)
     return {
