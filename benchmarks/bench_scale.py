@@ -24,21 +24,10 @@ import time
 
 import numpy as np
 
+from milligym.analysis.gait_map import CELL_FIELDS as FIELDS
 from milligym.analysis.gait_map import gait_map
 from milligym.backends import LocalBackend, RayBackend
 from milligym.physics.sweep import DEFAULT_CHUNK
-
-FIELDS = (
-    "speed_mps",
-    "speed_sd_mps",
-    "jump_m",
-    "clearance_m",
-    "clearance_p95_m",
-    "power_w",
-    "eta",
-    "gait",
-    "hop_fraction",
-)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -40,6 +40,18 @@ from milligym.physics.robot import Robot
 from milligym.physics.sweep import DEFAULT_CHUNK, run_lanes
 
 DATA_DIR = Path(__file__).resolve().parents[1] / "data"
+#: the per-cell arrays of a GaitMap (its CSV columns after frequency and voltage)
+CELL_FIELDS = (
+    "speed_mps",
+    "speed_sd_mps",
+    "jump_m",
+    "clearance_m",
+    "clearance_p95_m",
+    "power_w",
+    "eta",
+    "gait",
+    "hop_fraction",
+)
 #: share of realisations that must hop for a cell to count as regular hopping
 REGULAR_HOP_FRACTION = 0.75
 
@@ -140,38 +152,19 @@ class GaitMap:
     def to_csv(self, path: str | Path) -> None:
         with Path(path).open("w", newline="") as handle:
             writer = csv.writer(handle)
-            writer.writerow(
-                [
-                    "frequency_hz",
-                    "voltage_v",
-                    "speed_mps",
-                    "speed_sd_mps",
-                    "jump_m",
-                    "clearance_m",
-                    "clearance_p95_m",
-                    "power_w",
-                    "eta",
-                    "gait",
-                    "hop_fraction",
-                ]
-            )
+            writer.writerow(["frequency_hz", "voltage_v", *CELL_FIELDS])
             for iv, v in enumerate(self.voltages_v):
                 for jf, f in enumerate(self.frequencies_hz):
                     writer.writerow(
-                        [
-                            f"{f:.6g}",
-                            f"{v:.6g}",
-                            f"{self.speed_mps[iv, jf]:.6g}",
-                            f"{self.speed_sd_mps[iv, jf]:.6g}",
-                            f"{self.jump_m[iv, jf]:.6g}",
-                            f"{self.clearance_m[iv, jf]:.6g}",
-                            f"{self.clearance_p95_m[iv, jf]:.6g}",
-                            f"{self.power_w[iv, jf]:.6g}",
-                            f"{self.eta[iv, jf]:.6g}",
-                            gaits.GAITS[int(self.gait[iv, jf])],
-                            f"{self.hop_fraction[iv, jf]:.3g}",
-                        ]
+                        [f"{f:.6g}", f"{v:.6g}"]
+                        + [self._cell_text(name, iv, jf) for name in CELL_FIELDS]
                     )
+
+    def _cell_text(self, name: str, iv: int, jf: int) -> str:
+        value = getattr(self, name)[iv, jf]
+        if name == "gait":
+            return gaits.GAITS[int(value)]
+        return f"{value:.3g}" if name == "hop_fraction" else f"{value:.6g}"
 
     def summary(self) -> dict:
         return {
