@@ -149,6 +149,25 @@ class BatchSimulator:
             :meth:`set_lane` (defaults: what the initial terrains need).
     """
 
+    def __new__(cls, robots: Sequence[str | Robot], *args: object, **kwargs: object):
+        # sagittal robots (leg modules, pitch) run on the sagittal kernel; a batch holds
+        # one kind only (their state layouts and tables differ)
+        if cls is BatchSimulator:
+            from milligym.physics.sagittal import SagittalRobot
+            from milligym.physics.sagittal_batch import SagittalBatchSimulator
+
+            kinds = {isinstance(get_robot(r), SagittalRobot) for r in robots}
+            if len(kinds) > 1:
+                raise ValueError(
+                    "a batch holds either symmetric Robot lanes or SagittalRobot lanes, not "
+                    "both; split the robots into one BatchSimulator per kind"
+                )
+            if kinds == {True}:
+                sim = object.__new__(SagittalBatchSimulator)
+                sim.__init__([get_robot(r) for r in robots], *args, **kwargs)
+                return sim
+        return super().__new__(cls)
+
     def __init__(
         self,
         robots: Sequence[str | Robot],
@@ -315,6 +334,64 @@ class BatchSimulator:
     def error_message(self, lane: int) -> str:
         text = _STATUS_TEXT.get(int(self.status[lane]), "unknown error")
         return f"lane {lane} (robot {self.robots[lane].name!r}): {text}"
+
+    record_width = K.NREC
+    record_names = (
+        "t_s",
+        "y_m",
+        "z_m",
+        "vy_mps",
+        "vz_mps",
+        "foot_y_m",
+        "foot_z_m",
+        "mode",
+        "pzt_v",
+        "drive_v",
+        "q1_m",
+        "q2_m",
+    )
+
+    def lane_state(self, lane: int) -> dict[str, object]:
+        """Readable snapshot of one lane's state (SI units)."""
+        return lane_state(self.x, self.ix, lane)
+
+    def time_s(self) -> np.ndarray:
+        """Simulated time of every lane (s)."""
+        return self.x[:, K.X_T].copy()
+
+    def com_y_m(self) -> np.ndarray:
+        """CoM y of every lane (m)."""
+        return self.x[:, K.X_Y].copy()
+
+    def com_z_m(self) -> np.ndarray:
+        """CoM height of every lane above the ground under its foot (m)."""
+        h = self._ground.profile[np.arange(self.n_lanes), K.G_HEIGHT, self.ix[:, K.I_SEG]]
+        return self.x[:, K.X_Z] - h
+
+    def pitch_rad(self) -> np.ndarray:
+        """Body pitch (rad): always 0 for the symmetric model."""
+        return np.zeros(self.n_lanes)
+
+    def tumbled(self) -> np.ndarray:
+        """The symmetric model cannot tumble: all False."""
+        return np.zeros(self.n_lanes, bool)
+
+    def foot_positions_m(self) -> np.ndarray:
+        """(N, 1, 2) foot position (y, z) of every lane (m)."""
+        t, x = self._tables, self.x
+        n = t.modes.shape[2]
+        out = np.zeros((self.n_lanes, 1, 2))
+        out[:, 0, 0] = x[:, K.X_Y] - np.sum(t.modes[:, K.M_EY] * x[:, K.X_Q : K.X_Q + n], axis=1)
+        out[:, 0, 1] = x[:, K.X_Z] - np.sum(t.modes[:, K.M_EZ] * x[:, K.X_Q : K.X_Q + n], axis=1)
+        return out
+
+    def surface_under_feet(self) -> list[object]:
+        """The surface under every lane's foot."""
+        out = []
+        for lane, terrain in enumerate(self.terrains):
+            seg = int(self.ix[lane, K.I_SEG])
+            out.append(terrain.surfaces[terrain.surface_index[seg]])
+        return out
 
     def mechanical_energy_j(self) -> np.ndarray:
         """Kinetic + elastic + gravitational energy (J) of every lane."""

@@ -146,7 +146,17 @@ S_DOWN = 29  # square-wave down-switches
 S_DOWN_REST = 30  # down-switches in stance with the leg at rest
 S_ROOT_ITERATIONS = 31  # function evaluations spent in event root searches
 S_EVLOG = 32  # event-log rows written
-NSTAT = 33
+# columns written by the sagittal kernel only (zero for the symmetric one)
+S_TUMBLED = 33  # 1: the lane has tumbled (now or earlier; further calls are no-ops)
+S_TUMBLE_T = 34  # time of the tumble (s), -1 if none
+S_NOFOOT_T = 35  # time with no foot on the ground (s)
+S_FOOTUP_T = 36  # time with at least one foot off the ground (s)
+S_PITCH_MAX = 37  # largest |pitch| at piece ends (rad)
+S_MOD_IMPACTS = 38  # impacts of module k's foot at 38 + k (4 columns)
+S_SENSE_RMS = 42  # RMS of module k's sensed charge kappa.q (C) at 42 + k
+S_SENSE_AMP = 46  # lock-in amplitude of it at the drive frequency (C) at 46 + k
+S_SENSE_PHASE = 50  # lock-in phase against sin(drive phase) (rad) at 50 + k
+NSTAT = 54
 
 # recorded sample columns
 R_T, R_Y, R_Z, R_VY, R_VZ, R_FOOT_Y, R_FOOT_Z, R_MODE, R_U, R_VCMD, R_Q1, R_Q2 = range(12)
@@ -1769,3 +1779,1963 @@ def advance_serial(
             cwork[i],
             iwork[i],
         )
+
+
+# =============================================================================================
+# SAGITTAL KERNEL: leg modules and body pitch (docs/model_sagittal.md)
+# =============================================================================================
+# The robot of milligym.physics.sagittal in generalised coordinates
+#     Q = (y, z, theta, q_1 .. q_n)          (modes of every module, module by module)
+# with M diag(M, M, J, m..) (J -> infinity when pitch is locked: its inverse is 0), K and B
+# diagonal, generalised drive/gravity force f = f0 + gain V. A contact c is a point with
+#     p_c = anchor_c + G_c Q            (linearised kinematics, constant 2 x n Jacobian)
+#     p_c = r + R(theta) (a_c - E_c q_c)  (exact kinematics, RK4 reference only)
+# A configuration gives every contact a mode (off, stick, slip +/-; 2 bits per contact in
+# an int64 code). Stick rows: G_cy, G_cz (force F_y, F_z); slip rows: G_cz with the force
+# row H = G_cz - s mu G_cy (F_y = -s mu F_z). Multipliers: D lam = -(G a_free + gamma),
+# D = G M^-1 H^T, a_free = M^-1 (f - B Q' - K Q), Q'' = a_free + M^-1 H^T lam (gamma: the
+# exact kinematics' velocity-product terms, 0 when linearised).
+#
+# Exact propagation (tables built in milligym.physics.sagittal_tables, lazily: a lane that
+# enters a configuration without a table returns SG_NEED_CONFIG at the start of that
+# piece, Python builds it and the call resumes): Q = Rc rho + N xi with N an orthonormal
+# basis of null(G) and rho = Rc^T Q frozen in the piece, z = (xi, xi') obeys z' = A z + b,
+# b = b0 + b1 V + B_rho rho. A is split into its nilpotent part (rigid directions, index
+# <= 2, projector PN) and the rest (eigen-decomposed, Drazin inverse AD):
+#     z(t) = p0 + p1 t + p2 t^2 + sum_j w_j Re(v_j a_j e^{lambda_j t})
+#     p0 = PN z0 - AD b,  p1 = A PN z0 + PN b,  p2 = A PN b / 2,  a = vinv (z0 + AD b)
+# so every state component and every event function (contact gaps, normal forces, cone
+# margins, slip velocities, pitch margins) keeps the form the rigorous _first_root
+# search handles.
+
+SG_NQ = 11  # generalised coordinates: y, z, theta + 4 modules x 2 modes
+SG_NC = 8  # contacts: 4 feet + 4 rigid points
+SG_DM = 2 * SG_NQ  # reduced state dimension
+SG_NR = 2 * SG_NC  # constraint rows
+SG_NFN = 3 * SG_NC + 2  # event functions
+SG_W = 32  # workspace row width (>= SG_DM + 4, >= SG_NR + 2)
+
+CM_OFF, CM_STICK, CM_SLIP_P, CM_SLIP_N = 0, 1, 2, 3
+RO_FOOT, RO_FLANGE, RO_CORNER = 0, 1, 2
+
+# robot scalars sf (R, SG_NSF)
+SS_M, SS_J, SS_G, SS_VSTICK, SS_CAP, SS_RESTCOEF = 0, 1, 2, 3, 4, 5
+SS_COR, SS_MU, SS_MUIMP, SS_HREF, SS_TUMBLE = 6, 7, 8, 9, 10
+SG_NSF = 11
+# robot ints si (R, SG_NSI)
+SI_NQ, SI_K, SI_C, SI_LOCKED, SI_LITERAL = 0, 1, 2, 3, 4
+SG_NSI = 5
+# robot vectors sv (R, SG_NSV, SG_NQ)
+SV_MASS, SV_MINV, SV_K, SV_B, SV_GAIN, SV_F0, SV_EY, SV_EZ = 0, 1, 2, 3, 4, 5, 6, 7
+SG_NSV = 8
+# contact geometry cg (R, SG_NC, SG_NCG): body-frame anchor, linear Jacobian rows
+CG_AY, CG_AZ = 0, 1
+CG_GY = 2
+CG_GZ = 2 + SG_NQ
+SG_NCG = 2 + 2 * SG_NQ
+# configuration ints cint (R, S, SG_NCI)
+CI_R, CI_D, CI_NT, CI_NROW = 0, 1, 2, 3
+CI_ROWC = 4
+CI_ROWD = 4 + SG_NR
+SG_NCI = 4 + 2 * SG_NR
+# force maps cL (R, S, SG_NR, SG_NCL): Lz (SG_DM), Lrho (SG_NQ), l0, l1
+CL_RHO = SG_DM
+CL_L0 = SG_DM + SG_NQ
+CL_L1 = CL_L0 + 1
+SG_NCL = CL_L1 + 1
+
+# lane state x (N, SG_NX)
+XS_Q = 0
+XS_QD = SG_NQ
+XS_T = 2 * SG_NQ
+XS_PH = XS_T + 1  # square-wave phase at time XS_PHT, in [0, 2 pi)
+XS_PHT = XS_PH + 1
+XS_VCMD = XS_PHT + 1
+XS_TEND = XS_VCMD + 1
+XS_YSTART = XS_TEND + 1
+XS_GROUND = XS_YSTART + 1
+XS_CYC_APEX = XS_GROUND + 1
+XS_CYC_FOOT = XS_CYC_APEX + 1
+XS_CYC_IMPACTS = XS_CYC_FOOT + 1
+XS_CYC_AIR = XS_CYC_IMPACTS + 1
+XS_TUMBLE_T = XS_CYC_AIR + 1
+SG_NX = XS_TUMBLE_T + 1
+# lane ints ix (N, SG_NI)
+IS_ROBOT, IS_CODE, IS_NEED, IS_TUMBLED, IS_STARTED = 0, 1, 2, 3, 4
+SG_NI = 5
+
+SG_NEED_CONFIG = 6  # status: a configuration table is missing (Python fills it, resumes)
+_SG_TUMBLE = -7  # internal: the lane tumbled during this piece
+
+# event kinds
+SE_TOUCH, SE_LIFT, SE_CONE_POS, SE_CONE_NEG, SE_SLIPSTOP, SE_TUMBLE = 0, 1, 2, 3, 4, 5
+SE_NONE = -1
+
+# options: O_INTEGRATOR 0 exact, 1 RK4 (linearised kinematics), 2 RK4 (exact R(theta))
+SG_RK4_EXACT = 2
+
+# sagittal dense samples
+SR_T, SR_Y, SR_Z, SR_TH, SR_VY, SR_VZ, SR_THD, SR_VCMD, SR_CODE = range(9)
+SR_FEET = 9  # foot k: y at 9 + 2k, z at 10 + 2k
+SG_NREC = 9 + 2 * 4
+
+# workspace rows ws (NWS, SG_W)
+W_Q0, W_QD0, W_Z0, W_B, W_WEQ, W_P0, W_P1, W_P2, W_Z, W_ZD = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9
+W_RHO, W_AF, W_ACC, W_LAM, W_ACCD, W_LAMD, W_T1, W_T2, W_MAG, W_ABSL = (
+    10, 11, 12, 13, 14, 15, 16, 17, 18, 19,
+)
+W_ZD0, W_K1, W_K2, W_K3, W_K4, W_ST, W_SN, W_S0, W_EVP, W_EVT = (
+    20, 21, 22, 23, 24, 25, 26, 27, 28, 29,
+)
+W_EVV, W_DRIFT, W_T3, W_QS, W_QDS, W_T4 = 30, 31, 32, 33, 34, 35
+SG_NWS = 36
+# matrices wm (SG_NWM, SG_NR, SG_W): constraint rows, force rows, D | rhs
+WM_G, WM_H, WM_D, WM_G2 = 0, 1, 2, 3
+SG_NWM = 4
+# event rows we (SG_NFN, SG_W): functional over z in [0, D), c0/c1/c2 in the last columns
+WE_C0, WE_C1, WE_C2 = SG_W - 3, SG_W - 2, SG_W - 1
+# ints wi (SG_NWI, SG_W): event kinds, event contacts, pivots, row contacts, row dirs, misc
+WI_KIND, WI_CON, WI_PIV, WI_ROWC, WI_ROWD, WI_MISC = 0, 1, 2, 3, 4, 5
+SG_NWI = 6
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _sg_cmode(code, c):
+    return (code >> (2 * c)) & 3
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _sg_with(code, c, m):
+    return (code & ~(3 << (2 * c))) | (m << (2 * c))
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_point(tb, r, c, q, qd, exact, gy, gz):
+    """Contact c: position, velocity and drift (p_y, p_z, v_y, v_z, gamma_y, gamma_z) in SI;
+    its Jacobian rows into gy, gz. Exact kinematics: p = r + R(theta) b, b = a - E q, so
+    dp/dtheta = S R b, dp/dq_i = -R e_i and p'' = G Q'' - theta'^2 R b + 2 theta' S R b'."""
+    nq = tb.si[r, SI_NQ]
+    if not exact:
+        py = tb.cg[r, c, CG_AY]
+        pz = tb.cg[r, c, CG_AZ]
+        vy = 0.0
+        vz = 0.0
+        for j in range(nq):
+            a = tb.cg[r, c, CG_GY + j]
+            b = tb.cg[r, c, CG_GZ + j]
+            gy[j] = a
+            gz[j] = b
+            py += a * q[j]
+            pz += b * q[j]
+            vy += a * qd[j]
+            vz += b * qd[j]
+        return py, pz, vy, vz, 0.0, 0.0
+    th = q[2]
+    cs = math.cos(th)
+    sn = math.sin(th)
+    k = tb.cgi[r, c, 0]
+    by = tb.cg[r, c, CG_AY]
+    bz = tb.cg[r, c, CG_AZ]
+    bdy = 0.0
+    bdz = 0.0
+    for j in range(nq):
+        gy[j] = 0.0
+        gz[j] = 0.0
+    if k >= 0:
+        for j in range(3, nq):
+            if tb.svi[r, j] == k:
+                ey = tb.sv[r, SV_EY, j]
+                ez = tb.sv[r, SV_EZ, j]
+                by -= ey * q[j]
+                bz -= ez * q[j]
+                bdy -= ey * qd[j]
+                bdz -= ez * qd[j]
+                gy[j] = -(cs * ey - sn * ez)
+                gz[j] = -(sn * ey + cs * ez)
+    rby = cs * by - sn * bz
+    rbz = sn * by + cs * bz
+    rbdy = cs * bdy - sn * bdz
+    rbdz = sn * bdy + cs * bdz
+    gy[0] = 1.0
+    gz[1] = 1.0
+    gy[2] = -rbz
+    gz[2] = rby
+    thd = qd[2]
+    py = q[0] + rby
+    pz = q[1] + rbz
+    vy = qd[0] - thd * rbz + rbdy
+    vz = qd[1] + thd * rby + rbdz
+    gam_y = -thd * thd * rby - 2.0 * thd * rbdz
+    gam_z = -thd * thd * rbz + 2.0 * thd * rbdy
+    return py, pz, vy, vz, gam_y, gam_z
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_rows(tb, r, code, q, qd, exact, mu, wm, wi, drift):
+    """Constraint rows G, force rows H, drifts and row maps of configuration ``code``."""
+    nq = tb.si[r, SI_NQ]
+    nc = tb.si[r, SI_C]
+    g_rows = wm[WM_G]
+    h_rows = wm[WM_H]
+    nrow = 0
+    for c in range(nc):
+        m = _sg_cmode(code, c)
+        if m == CM_OFF:
+            continue
+        if m == CM_STICK:
+            _, _, _, _, gmy, gmz = _sg_point(tb, r, c, q, qd, exact, g_rows[nrow], g_rows[nrow + 1])
+            for j in range(nq):
+                h_rows[nrow, j] = g_rows[nrow, j]
+                h_rows[nrow + 1, j] = g_rows[nrow + 1, j]
+            drift[nrow] = gmy
+            drift[nrow + 1] = gmz
+            wi[WI_ROWC, nrow] = c
+            wi[WI_ROWD, nrow] = 0
+            wi[WI_ROWC, nrow + 1] = c
+            wi[WI_ROWD, nrow + 1] = 1
+            nrow += 2
+        else:
+            s = 1.0 if m == CM_SLIP_P else -1.0
+            _, _, _, _, gmy, gmz = _sg_point(tb, r, c, q, qd, exact, h_rows[nrow], g_rows[nrow])
+            for j in range(nq):
+                h_rows[nrow, j] = g_rows[nrow, j] - s * mu * h_rows[nrow, j]
+            drift[nrow] = gmz
+            wi[WI_ROWC, nrow] = c
+            wi[WI_ROWD, nrow] = 1
+            nrow += 1
+    return nrow
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_build_d(tb, r, nq, nrow, g_rows, h_rows, dmat, eps):
+    """dmat[:nrow, :nrow] = G M^-1 H^T (+ eps max|diag| I)."""
+    big = 0.0
+    for a in range(nrow):
+        for b in range(nrow):
+            acc = 0.0
+            for j in range(nq):
+                acc += g_rows[a, j] * tb.sv[r, SV_MINV, j] * h_rows[b, j]
+            dmat[a, b] = acc
+        big = max(big, abs(dmat[a, a]))
+    if eps > 0.0:
+        for a in range(nrow):
+            dmat[a, a] += eps * big
+    return big
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_lu(dmat, n, piv, big):
+    """In-place LU with partial pivoting; False if a pivot is below 1e-10 of ``big``."""
+    for k in range(n):
+        p = k
+        best = abs(dmat[k, k])
+        for rr in range(k + 1, n):
+            if abs(dmat[rr, k]) > best:
+                best = abs(dmat[rr, k])
+                p = rr
+        piv[k] = p
+        if best <= 1e-10 * big:
+            return False
+        if p != k:
+            for cc in range(n):
+                tmp = dmat[k, cc]
+                dmat[k, cc] = dmat[p, cc]
+                dmat[p, cc] = tmp
+        inv = 1.0 / dmat[k, k]
+        for rr in range(k + 1, n):
+            f = dmat[rr, k] * inv
+            dmat[rr, k] = f
+            if f != 0.0:
+                for cc in range(k + 1, n):
+                    dmat[rr, cc] -= f * dmat[k, cc]
+    return True
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_lu_solve(dmat, n, piv, rhs):
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            tmp = rhs[k]
+            rhs[k] = rhs[p]
+            rhs[p] = tmp
+    for k in range(n):
+        acc = rhs[k]
+        for cc in range(k):
+            acc -= dmat[k, cc] * rhs[cc]
+        rhs[k] = acc
+    for k in range(n - 1, -1, -1):
+        acc = rhs[k]
+        for cc in range(k + 1, n):
+            acc -= dmat[k, cc] * rhs[cc]
+        rhs[k] = acc / dmat[k, k]
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_factor(tb, r, nq, nrow, wm, wi):
+    """Factor D = G M^-1 H^T (regularised by 1e-10 if singular: indeterminate stance)."""
+    big = _sg_build_d(tb, r, nq, nrow, wm[WM_G], wm[WM_H], wm[WM_D], 0.0)
+    if not _sg_lu(wm[WM_D], nrow, wi[WI_PIV], big):
+        big = _sg_build_d(tb, r, nq, nrow, wm[WM_G], wm[WM_H], wm[WM_D], 1e-10)
+        if not _sg_lu(wm[WM_D], nrow, wi[WI_PIV], 0.0):
+            return False
+    return True
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_dynamics(tb, r, code, q, qd, vcmd, exact, mu, ws, wm, wi, rates):
+    """Constrained accelerations ws[W_ACC], multipliers ws[W_LAM] (N) of configuration
+    ``code`` and, with ``rates``, their time derivatives (W_ACCD, W_LAMD). Returns the
+    number of rows, or -1 if D is singular."""
+    nq = tb.si[r, SI_NQ]
+    af = ws[W_AF]
+    acc = ws[W_ACC]
+    lam = ws[W_LAM]
+    drift = ws[W_DRIFT]
+    for j in range(nq):
+        af[j] = tb.sv[r, SV_MINV, j] * (
+            tb.sv[r, SV_F0, j]
+            + tb.sv[r, SV_GAIN, j] * vcmd
+            - tb.sv[r, SV_K, j] * q[j]
+            - tb.sv[r, SV_B, j] * qd[j]
+        )
+    nrow = _sg_rows(tb, r, code, q, qd, exact, mu, wm, wi, drift)
+    g_rows = wm[WM_G]
+    h_rows = wm[WM_H]
+    if nrow > 0:
+        if not _sg_factor(tb, r, nq, nrow, wm, wi):
+            return -1
+        for a in range(nrow):
+            acc_a = drift[a]
+            for j in range(nq):
+                acc_a += g_rows[a, j] * af[j]
+            lam[a] = -acc_a
+        _sg_lu_solve(wm[WM_D], nrow, wi[WI_PIV], lam)
+    for j in range(nq):
+        extra = 0.0
+        for a in range(nrow):
+            extra += h_rows[a, j] * lam[a]
+        acc[j] = af[j] + tb.sv[r, SV_MINV, j] * extra
+    if rates:
+        accd = ws[W_ACCD]
+        lamd = ws[W_LAMD]
+        for j in range(nq):
+            accd[j] = tb.sv[r, SV_MINV, j] * (
+                -tb.sv[r, SV_K, j] * qd[j] - tb.sv[r, SV_B, j] * acc[j]
+            )
+        if nrow > 0:
+            for a in range(nrow):
+                acc_a = 0.0
+                for j in range(nq):
+                    acc_a += g_rows[a, j] * accd[j]
+                lamd[a] = -acc_a
+            _sg_lu_solve(wm[WM_D], nrow, wi[WI_PIV], lamd)
+            for j in range(nq):
+                extra = 0.0
+                for a in range(nrow):
+                    extra += h_rows[a, j] * lamd[a]
+                accd[j] += tb.sv[r, SV_MINV, j] * extra
+    return nrow
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_kinetic(tb, r, qd):
+    ke = 0.0
+    for j in range(tb.si[r, SI_NQ]):
+        ke += 0.5 * tb.sv[r, SV_MASS, j] * qd[j] * qd[j]
+    return ke
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_mech_energy(tb, r, q, qd):
+    """Kinetic + elastic + gravitational energy (J)."""
+    e = _sg_kinetic(tb, r, qd)
+    for j in range(tb.si[r, SI_NQ]):
+        e += 0.5 * tb.sv[r, SV_K, j] * q[j] * q[j] - tb.sv[r, SV_F0, j] * q[j]
+    return e
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_apply_impulse(tb, r, nq, nrow, h_rows, pi_row, qd):
+    """Q' += M^-1 H^T Pi."""
+    for j in range(nq):
+        extra = 0.0
+        for a in range(nrow):
+            extra += h_rows[a, j] * pi_row[a]
+        qd[j] += tb.sv[r, SV_MINV, j] * extra
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_project(tb, r, code, q, qd, exact, mu, ws, wm, wi, stats, i):
+    """Make the active constraint velocities exactly zero with the M-orthogonal (ideal,
+    frictionless) impulse; its tiny kinetic-energy loss goes to S_IMPACT_LOSS."""
+    nq = tb.si[r, SI_NQ]
+    nrow = _sg_rows(tb, r, code, q, qd, exact, 0.0, wm, wi, ws[W_DRIFT])
+    if nrow == 0:
+        return True
+    g_rows = wm[WM_G]
+    rhs = ws[W_T1]
+    any_v = False
+    for a in range(nrow):
+        v = 0.0
+        for j in range(nq):
+            v += g_rows[a, j] * qd[j]
+        rhs[a] = -v
+        if v != 0.0:
+            any_v = True
+    if not any_v:
+        return True
+    if not _sg_factor(tb, r, nq, nrow, wm, wi):
+        return False
+    _sg_lu_solve(wm[WM_D], nrow, wi[WI_PIV], rhs)
+    ke0 = _sg_kinetic(tb, r, qd)
+    _sg_apply_impulse(tb, r, nq, nrow, wm[WM_H], rhs, qd)
+    stats[i, S_IMPACT_LOSS] += ke0 - _sg_kinetic(tb, r, qd)
+    return True
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _sg_neg(f0, f1, s0, s1):
+    return _goes_negative(f0, f1, 0.0, s0, s1, 1.0)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_check(tb, r, code, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_c):
+    """Is configuration ``code`` consistent at the state? 0 if yes, else 1 + 4 c + m: the
+    first contact c that violates it and the mode m it should take instead.
+
+    Stick: F_z >= 0 and |F_y| <= mu F_z, foot at rest tangentially; slip s: F_z >= 0 and,
+    starting from rest, accelerating in direction s; off (a touching contact at rest
+    normally): its normal acceleration >= 0. Values that are zero by construction are
+    decided by their rates (_goes_negative). The event that just fired forbids the mode it
+    ends (a lift-off or cone event found by the root search counts as the violation).
+    """
+    nq = tb.si[r, SI_NQ]
+    nc = tb.si[r, SI_C]
+    nrow = _sg_dynamics(tb, r, code, q, qd, vcmd, exact, mu, ws, wm, wi, True)
+    if nrow < 0:
+        return -1
+    lam = ws[W_LAM]
+    lamd = ws[W_LAMD]
+    acc = ws[W_ACC]
+    accd = ws[W_ACCD]
+    fscale = tb.sf[r, SS_M] * tb.sf[r, SS_G]
+    dscale = 0.0
+    for a in range(nrow):
+        fscale += abs(lam[a])
+        dscale += abs(lamd[a])
+    gy = ws[W_T2]
+    gz = ws[W_T3]
+    row = 0
+    for c in range(nc):
+        m = _sg_cmode(code, c)
+        m0 = _sg_cmode(code0, c)
+        _, _, vy, vz, gmy, gmz = _sg_point(tb, r, c, q, qd, exact, gy, gz)
+        vscale = 1e-300
+        ay = gmy
+        az = gmz
+        ayd = 0.0
+        azd = 0.0
+        for j in range(nq):
+            vscale += abs(gy[j] * qd[j]) + abs(gz[j] * qd[j])
+            ay += gy[j] * acc[j]
+            az += gz[j] * acc[j]
+            ayd += gy[j] * accd[j]
+            azd += gz[j] * accd[j]
+        at_rest_t = abs(vy) <= 1e-9 * vscale or (ev_kind == SE_SLIPSTOP and ev_c == c)
+        if m == CM_STICK:
+            fy = lam[row]
+            fz = lam[row + 1]
+            fyd = lamd[row]
+            fzd = lamd[row + 1]
+            row += 2
+            forced = ev_c == c and m0 == CM_STICK
+            if forced and ev_kind == SE_LIFT:
+                return 1 + 4 * c + CM_OFF
+            if forced and ev_kind == SE_CONE_POS:
+                return 1 + 4 * c + CM_SLIP_N
+            if forced and ev_kind == SE_CONE_NEG:
+                return 1 + 4 * c + CM_SLIP_P
+            if not at_rest_t:
+                return 1 + 4 * c + (CM_SLIP_P if vy > 0.0 else CM_SLIP_N)
+            if _sg_neg(fz, fzd, fscale, dscale + 1e-300):
+                return 1 + 4 * c + CM_OFF
+            if not math.isinf(mu):
+                if _sg_neg(mu * fz - fy, mu * fzd - fyd, (1.0 + mu) * fscale, dscale + 1e-300):
+                    return 1 + 4 * c + CM_SLIP_N
+                if _sg_neg(mu * fz + fy, mu * fzd + fyd, (1.0 + mu) * fscale, dscale + 1e-300):
+                    return 1 + 4 * c + CM_SLIP_P
+        elif m != CM_OFF:
+            s = 1.0 if m == CM_SLIP_P else -1.0
+            fz = lam[row]
+            fzd = lamd[row]
+            row += 1
+            if ev_kind == SE_LIFT and ev_c == c and m0 == m:
+                return 1 + 4 * c + CM_OFF
+            if _sg_neg(fz, fzd, fscale, dscale + 1e-300):
+                return 1 + 4 * c + CM_OFF
+            if at_rest_t:
+                # slip from rest: the contact must accelerate in the slip direction; the
+                # acceleration is zero up to the cone residual at a stick -> slip switch,
+                # so a relative 1e-6 decides by the jerk (as the symmetric kernel does)
+                ascale = 0.0
+                for j in range(nq):
+                    ascale += abs(gy[j] * acc[j])
+                if _sg_neg(s * ay, s * ayd, 1e5 * ascale + 1e-300, abs(ayd) + 1e-300):
+                    return 1 + 4 * c + (CM_SLIP_N if s > 0.0 else CM_SLIP_P)
+            elif s * vy < 0.0:
+                return 1 + 4 * c + (CM_SLIP_P if vy > 0.0 else CM_SLIP_N)
+        elif (tmask >> c) & 1:
+            if vz > 1e-9 * vscale:
+                continue  # separating
+            ascale = abs(gmz)
+            for j in range(nq):
+                ascale += abs(gz[j] * acc[j])
+            if _sg_neg(az, azd, ascale + 1e-300, abs(azd) + 1e-300):
+                if at_rest_t:
+                    return 1 + 4 * c + CM_STICK
+                return 1 + 4 * c + (CM_SLIP_P if vy > 0.0 else CM_SLIP_N)
+    return 0
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_resolve(tb, r, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_c):
+    """The consistent configuration at an instant (contact complementarity): greedy repair
+    of the first violation, then, if that cycles, every assignment of the touching
+    contacts by increasing distance from ``code0``. Returns (code, status)."""
+    code = code0
+    seen = wi[WI_MISC]
+    n_seen = 0
+    for _ in range(16):
+        res = _sg_check(tb, r, code, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_c)
+        if res == 0:
+            return code, OK
+        if res < 0:
+            break
+        c = (res - 1) // 4
+        m = (res - 1) % 4
+        if math.isinf(mu) and (m == CM_SLIP_P or m == CM_SLIP_N):
+            break
+        code = _sg_with(code, c, m)
+        repeated = False
+        for k in range(n_seen):
+            if seen[k] == code:
+                repeated = True
+        if repeated or code == code0:
+            break
+        if n_seen < seen.shape[0]:
+            seen[n_seen] = code
+            n_seen += 1
+    # exhaustive search over the touching contacts
+    nc = tb.si[r, SI_C]
+    members = wi[WI_MISC]
+    nmem = 0
+    for c in range(nc):
+        if (tmask >> c) & 1 or _sg_cmode(code0, c) != CM_OFF:
+            members[nmem] = c
+            nmem += 1
+    if nmem > 6:
+        return code0, ERR_CONSISTENCY
+    n_modes = 2 if math.isinf(mu) else 4
+    total = 1
+    for _ in range(nmem):
+        total *= n_modes
+    for dist in range(nmem + 1):
+        for combo in range(total):
+            cand = code0
+            rest = combo
+            changes = 0
+            for k in range(nmem):
+                m = rest % n_modes
+                rest //= n_modes
+                c = members[k]
+                cand = _sg_with(cand, c, m)
+                if m != _sg_cmode(code0, c):
+                    changes += 1
+            if changes != dist:
+                continue
+            if (
+                _sg_check(tb, r, cand, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_c)
+                == 0
+            ):
+                return cand, OK
+    return code0, ERR_CONSISTENCY
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_impact(tb, r, code, imask, q, qd, exact, ws, wm, wi, stats, i):
+    """Multi-contact impact (docs/model_sagittal.md Sec. 4). Contacts in ``imask`` touch
+    down: restitution alpha on their normal velocity (plastic below v_stick), tangential
+    velocity stopped if the impulse stays in the impact cone, else sliding on the cone
+    opposing the pre-impact tangential velocity. Sticking contacts of ``code`` keep zero
+    velocity, slipping ones zero normal velocity with friction on the cone; an active
+    contact whose impulse would pull separates. Impulses from the Delassus system
+    (G M^-1 H^T) Pi = v_target - G Q'. Returns the configuration after the impact."""
+    nq = tb.si[r, SI_NQ]
+    nc = tb.si[r, SI_C]
+    cor = tb.sf[r, SS_COR]
+    mu_imp = tb.sf[r, SS_MUIMP]
+    mu_st = tb.sf[r, SS_MU]
+    mu_eff = mu_imp if not math.isinf(mu_imp) else (mu_st if not math.isinf(mu_st) else 0.0)
+    v_stick = tb.sf[r, SS_VSTICK]
+    g_rows = wm[WM_G]
+    h_rows = wm[WM_H]
+    im = wi[WI_MISC]  # per contact: 0 none, 1 stick, 2 slide+, 3 slide-, 4 frictionless, 5 free
+    tgt = ws[W_T4]  # per contact: target normal velocity
+    v0y = ws[W_EVV]
+    v0z = ws[W_EVP]
+    gy = ws[W_T2]
+    gz = ws[W_T3]
+    ke0 = _sg_kinetic(tb, r, qd)
+    for c in range(nc):
+        m = _sg_cmode(code, c)
+        _, _, vy, vz, _, _ = _sg_point(tb, r, c, q, qd, exact, gy, gz)
+        v0y[c] = vy
+        v0z[c] = vz
+        im[c] = 0
+        tgt[c] = 0.0
+        if (imask >> c) & 1:
+            plastic = vz >= 0.0 or cor * abs(vz) < v_stick
+            tgt[c] = 0.0 if plastic else -cor * vz
+            im[c] = 4 if mu_imp == 0.0 else 1
+            stats[i, S_IMPACTS] += 1.0
+            k = tb.cgi[r, c, 0]
+            if k >= 0:
+                stats[i, S_MOD_IMPACTS + k] += 1.0
+        elif m == CM_STICK:
+            im[c] = 1
+        elif m == CM_SLIP_P:
+            im[c] = 2
+        elif m == CM_SLIP_N:
+            im[c] = 3
+    pi_row = ws[W_T1]
+    nrow = 0
+    for _ in range(12):
+        # rows of the current impact modes
+        nrow = 0
+        for c in range(nc):
+            mi = im[c]
+            if mi == 0 or mi == 5:
+                continue
+            if mi == 1:
+                _sg_point(tb, r, c, q, qd, exact, g_rows[nrow], g_rows[nrow + 1])
+                for j in range(nq):
+                    h_rows[nrow, j] = g_rows[nrow, j]
+                    h_rows[nrow + 1, j] = g_rows[nrow + 1, j]
+                pi_row[nrow] = -v0y[c]
+                pi_row[nrow + 1] = tgt[c] - v0z[c]
+                wi[WI_ROWC, nrow] = c
+                wi[WI_ROWD, nrow] = 0
+                wi[WI_ROWC, nrow + 1] = c
+                wi[WI_ROWD, nrow + 1] = 1
+                nrow += 2
+            else:
+                smu = 0.0
+                if mi == 2:
+                    smu = mu_eff
+                elif mi == 3:
+                    smu = -mu_eff
+                _sg_point(tb, r, c, q, qd, exact, h_rows[nrow], g_rows[nrow])
+                for j in range(nq):
+                    h_rows[nrow, j] = g_rows[nrow, j] - smu * h_rows[nrow, j]
+                pi_row[nrow] = tgt[c] - v0z[c]
+                wi[WI_ROWC, nrow] = c
+                wi[WI_ROWD, nrow] = 1
+                nrow += 1
+        if nrow == 0:
+            break
+        if not _sg_factor(tb, r, nq, nrow, wm, wi):
+            return -1
+        _sg_lu_solve(wm[WM_D], nrow, wi[WI_PIV], pi_row)
+        changed = False
+        a = 0
+        while a < nrow:
+            c = wi[WI_ROWC, a]
+            mi = im[c]
+            touching = (imask >> c) & 1
+            if mi == 1:
+                py = pi_row[a]
+                pz = pi_row[a + 1]
+                a += 2
+                if pz < 0.0 and not touching:
+                    im[c] = 5
+                    changed = True
+                    break
+                if not (pz >= 0.0 and (math.isinf(mu_imp) or abs(py) <= mu_imp * pz)):
+                    if touching:
+                        if v0y[c] != 0.0:
+                            sg = 1.0 if v0y[c] > 0.0 else -1.0
+                        else:
+                            sg = -1.0 if py > 0.0 else 1.0
+                    else:
+                        sg = -1.0 if py > 0.0 else 1.0
+                    # sliding with velocity sign sg: friction impulse -sg mu Pi_z
+                    im[c] = 2 if sg > 0.0 else 3
+                    if mu_eff == 0.0:
+                        im[c] = 4
+                    changed = True
+                    break
+            else:
+                pz = pi_row[a]
+                a += 1
+                if pz < 0.0:
+                    if touching:
+                        if mi != 4:
+                            im[c] = 4
+                            stats[i, S_CONE_FAIL] += 1.0
+                            changed = True
+                            break
+                    else:
+                        im[c] = 5
+                        changed = True
+                        break
+        if not changed:
+            break
+    if nrow > 0:
+        _sg_apply_impulse(tb, r, nq, nrow, h_rows, pi_row, qd)
+    ke1 = _sg_kinetic(tb, r, qd)
+    stats[i, S_IMPACT_LOSS] += ke0 - ke1
+    if ke1 > ke0 * (1.0 + 1e-9) + 1e-30:
+        stats[i, S_KE_GAIN] += 1.0
+    new = code
+    for c in range(nc):
+        mi = im[c]
+        touching = (imask >> c) & 1
+        if touching:
+            if tgt[c] > 0.0:
+                new = _sg_with(new, c, CM_OFF)
+                continue
+            _, _, vy, vz, _, _ = _sg_point(tb, r, c, q, qd, exact, gy, gz)
+            vscale = 1e-300
+            for j in range(nq):
+                vscale += abs(gy[j] * qd[j])
+            if mi == 1 or abs(vy) <= 1e-12 * vscale:
+                new = _sg_with(new, c, CM_STICK)
+            else:
+                new = _sg_with(new, c, CM_SLIP_P if vy > 0.0 else CM_SLIP_N)
+        elif mi == 5:
+            new = _sg_with(new, c, CM_OFF)
+            stats[i, S_LIFTOFFS] += 1.0
+        elif mi == 2 or mi == 3 or mi == 4:
+            _, _, vy, vz, _, _ = _sg_point(tb, r, c, q, qd, exact, gy, gz)
+            if vy != 0.0:
+                new = _sg_with(new, c, CM_SLIP_P if vy > 0.0 else CM_SLIP_N)
+    return new
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_slot(tb, r, code):
+    for s in range(tb.cn[r]):
+        if tb.ccode[r, s] == code:
+            return s
+    return -1
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_piece_setup(tb, r, s, q, qd, vcmd, ws, wc):
+    """Reduced initial state z0, input b, polynomial part p0/p1/p2 and modal amplitudes."""
+    nq = tb.si[r, SI_NQ]
+    rr = tb.cint[r, s, CI_R]
+    dd = tb.cint[r, s, CI_D]
+    nt = tb.cint[r, s, CI_NT]
+    u_mat = tb.cU[r, s]
+    rho = ws[W_RHO]
+    z0 = ws[W_Z0]
+    b = ws[W_B]
+    weq = ws[W_WEQ]
+    zn = ws[W_T1]
+    bn = ws[W_T2]
+    for jj in range(nq - rr):
+        acc = 0.0
+        for k in range(nq):
+            acc += u_mat[k, rr + jj] * q[k]
+        rho[jj] = acc
+    for kk in range(rr):
+        acc = 0.0
+        accd = 0.0
+        for k in range(nq):
+            acc += u_mat[k, kk] * q[k]
+            accd += u_mat[k, kk] * qd[k]
+        z0[kk] = acc
+        z0[rr + kk] = accd
+    for d in range(dd):
+        acc = tb.cB[r, s, 0, d] + tb.cB[r, s, 1, d] * vcmd
+        for jj in range(nq - rr):
+            acc += tb.cB[r, s, 2 + jj, d] * rho[jj]
+        b[d] = acc
+    for d in range(dd):
+        acc_w = 0.0
+        acc_z = 0.0
+        acc_b = 0.0
+        for e in range(dd):
+            acc_w -= tb.cAD[r, s, d, e] * b[e]
+            acc_z += tb.cPN[r, s, d, e] * z0[e]
+            acc_b += tb.cPN[r, s, d, e] * b[e]
+        weq[d] = acc_w
+        zn[d] = acc_z
+        bn[d] = acc_b
+    p0 = ws[W_P0]
+    p1 = ws[W_P1]
+    p2 = ws[W_P2]
+    zd0 = ws[W_ZD0]
+    for d in range(dd):
+        a1 = 0.0
+        a2 = 0.0
+        a3 = 0.0
+        for e in range(dd):
+            a1 += tb.cA[r, s, d, e] * zn[e]
+            a2 += tb.cA[r, s, d, e] * bn[e]
+            a3 += tb.cA[r, s, d, e] * z0[e]
+        p0[d] = zn[d] + weq[d]
+        p1[d] = a1 + bn[d]
+        p2[d] = 0.5 * a2
+        zd0[d] = a3 + b[d]
+    amp = wc[0]
+    for j in range(nt):
+        acc = 0.0 + 0.0j
+        for e in range(dd):
+            acc += tb.cvinv[r, s, j, e] * (z0[e] - weq[e])
+        amp[j] = acc
+    return rr, dd, nt
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_z_at(tb, r, s, dd, nt, ws, wc, tau, z, zd):
+    """Reduced state z and its rate at piece time tau."""
+    p0 = ws[W_P0]
+    p1 = ws[W_P1]
+    p2 = ws[W_P2]
+    for d in range(dd):
+        z[d] = p0[d] + (p1[d] + p2[d] * tau) * tau
+        zd[d] = p1[d] + 2.0 * p2[d] * tau
+    amp = wc[0]
+    for j in range(nt):
+        lam = tb.clam[r, s, j]
+        ex = math.exp(lam.real * tau)
+        e = amp[j] * complex(ex * math.cos(lam.imag * tau), ex * math.sin(lam.imag * tau))
+        el = e * lam
+        wt = tb.cwt[r, s, j]
+        for d in range(dd):
+            v = tb.cvec[r, s, d, j]
+            z[d] += wt * (v * e).real
+            zd[d] += wt * (v * el).real
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_q_from_z(tb, r, s, rr, nq, z, zd, rho, q, qd):
+    u_mat = tb.cU[r, s]
+    for k in range(nq):
+        acc = 0.0
+        accd = 0.0
+        for kk in range(rr):
+            acc += u_mat[k, kk] * z[kk]
+            accd += u_mat[k, kk] * z[rr + kk]
+        for jj in range(nq - rr):
+            acc += u_mat[k, rr + jj] * rho[jj]
+        q[k] = acc
+        qd[k] = accd
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_event_list(tb, r, code, mu, wi):
+    """Event functions of configuration ``code``: kinds and contacts into wi."""
+    nfn = 0
+    for c in range(tb.si[r, SI_C]):
+        m = _sg_cmode(code, c)
+        if m == CM_OFF:
+            wi[WI_KIND, nfn] = SE_TOUCH
+            wi[WI_CON, nfn] = c
+            nfn += 1
+        elif m == CM_STICK:
+            wi[WI_KIND, nfn] = SE_LIFT
+            wi[WI_CON, nfn] = c
+            nfn += 1
+            if not math.isinf(mu):
+                wi[WI_KIND, nfn] = SE_CONE_POS
+                wi[WI_CON, nfn] = c
+                wi[WI_KIND, nfn + 1] = SE_CONE_NEG
+                wi[WI_CON, nfn + 1] = c
+                nfn += 2
+        else:
+            wi[WI_KIND, nfn] = SE_LIFT
+            wi[WI_CON, nfn] = c
+            wi[WI_KIND, nfn + 1] = SE_SLIPSTOP
+            wi[WI_CON, nfn + 1] = c
+            nfn += 2
+    if tb.si[r, SI_LOCKED] == 0:
+        wi[WI_KIND, nfn] = SE_TUMBLE
+        wi[WI_CON, nfn] = 1
+        wi[WI_KIND, nfn + 1] = SE_TUMBLE
+        wi[WI_CON, nfn + 1] = -1
+        nfn += 2
+    return nfn
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_force_row(tb, r, s, c, direction):
+    """Row of the configuration's force map for contact c (direction 0 y, 1 z), or -1."""
+    for a in range(tb.cint[r, s, CI_NROW]):
+        if tb.cint[r, s, CI_ROWC + a] == c and tb.cint[r, s, CI_ROWD + a] == direction:
+            return a
+    return -1
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_force_functional(tb, r, s, row, rr, dd, nq, vcmd, rho, scale, out, add):
+    """out[:dd] (+)= scale * Lz[row]; returns scale * (Lrho . rho + l0 + l1 V)."""
+    for d in range(dd):
+        v = scale * tb.cL[r, s, row, d]
+        out[d] = out[d] + v if add else v
+    const = tb.cL[r, s, row, CL_L0] + tb.cL[r, s, row, CL_L1] * vcmd
+    for jj in range(nq - rr):
+        const += tb.cL[r, s, row, CL_RHO + jj] * rho[jj]
+    return scale * const
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_coord_functional(tb, r, s, rr, dd, nq, weights, rho, rate, out):
+    """out[:dd] = functional of sum_k weights[k] Q_k (or of its rate); returns the constant."""
+    u_mat = tb.cU[r, s]
+    for d in range(dd):
+        out[d] = 0.0
+    const = 0.0
+    for k in range(nq):
+        wk = weights[k]
+        if wk == 0.0:
+            continue
+        for kk in range(rr):
+            out[(rr + kk) if rate else kk] += wk * u_mat[k, kk]
+        if not rate:
+            for jj in range(nq - rr):
+                const += wk * u_mat[k, rr + jj] * rho[jj]
+    return const
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_event_functionals(tb, r, s, rr, dd, nfn, mu, ground, vcmd, ws, we, wi):
+    """Every event function as F = const + l . z(t); the constant goes to WE_C0."""
+    nq = tb.si[r, SI_NQ]
+    rho = ws[W_RHO]
+    wrow = ws[W_T3]
+    for k in range(nfn):
+        kind = wi[WI_KIND, k]
+        c = wi[WI_CON, k]
+        row = we[k]
+        const = 0.0
+        if kind == SE_TOUCH:
+            for j in range(nq):
+                wrow[j] = tb.cg[r, c, CG_GZ + j]
+            const = tb.cg[r, c, CG_AZ] - ground + _sg_coord_functional(
+                tb, r, s, rr, dd, nq, wrow, rho, False, row
+            )
+        elif kind == SE_SLIPSTOP:
+            sg = 1.0 if _sg_cmode(tb.ccode[r, s], c) == CM_SLIP_P else -1.0
+            for j in range(nq):
+                wrow[j] = sg * tb.cg[r, c, CG_GY + j]
+            const = _sg_coord_functional(tb, r, s, rr, dd, nq, wrow, rho, True, row)
+        elif kind == SE_TUMBLE:
+            for j in range(nq):
+                wrow[j] = 0.0
+            wrow[2] = -float(c)
+            const = tb.sf[r, SS_TUMBLE] + _sg_coord_functional(
+                tb, r, s, rr, dd, nq, wrow, rho, False, row
+            )
+        else:
+            rz = _sg_force_row(tb, r, s, c, 1)
+            const = _sg_force_functional(tb, r, s, rz, rr, dd, nq, vcmd, rho, 1.0, row, False)
+            if kind == SE_CONE_POS or kind == SE_CONE_NEG:
+                ry = _sg_force_row(tb, r, s, c, 0)
+                for d in range(dd):
+                    row[d] *= mu
+                const *= mu
+                sg = -1.0 if kind == SE_CONE_POS else 1.0
+                const += _sg_force_functional(tb, r, s, ry, rr, dd, nq, vcmd, rho, sg, row, True)
+        row[WE_C0] = const
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_functional_coefs(tb, r, s, dd, nt, row, const, ws, wc, out):
+    """Exponential-polynomial form (c0, c1, c2; out = C_j) of const + row . z(t)."""
+    p0 = ws[W_P0]
+    p1 = ws[W_P1]
+    p2 = ws[W_P2]
+    c0 = const
+    c1 = 0.0
+    c2 = 0.0
+    for d in range(dd):
+        c0 += row[d] * p0[d]
+        c1 += row[d] * p1[d]
+        c2 += row[d] * p2[d]
+    amp = wc[0]
+    for j in range(nt):
+        proj = 0.0 + 0.0j
+        for d in range(dd):
+            proj += row[d] * tb.cvec[r, s, d, j]
+        out[j] = proj * amp[j]
+    return c0, c1, c2
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_event_coefs(tb, r, s, dd, nt, nfn, ws, we, wc):
+    """Event coefficients with F(0) and F'(0) made exactly the directly computed values."""
+    z0 = ws[W_Z0]
+    zd0 = ws[W_ZD0]
+    for k in range(nfn):
+        row = we[k]
+        const = row[WE_C0]
+        _, _, c2 = _sg_functional_coefs(tb, r, s, dd, nt, row, const, ws, wc, wc[1 + k])
+        direct0 = const
+        direct1 = 0.0
+        for d in range(dd):
+            direct0 += row[d] * z0[d]
+            direct1 += row[d] * zd0[d]
+        val0 = 0.0
+        der0 = 0.0
+        for j in range(nt):
+            cj = wc[1 + k, j]
+            wt = tb.cwt[r, s, j]
+            val0 += wt * cj.real
+            der0 += wt * (cj * tb.clam[r, s, j]).real
+        row[WE_C0] = direct0 - val0
+        row[WE_C1] = direct1 - der0
+        row[WE_C2] = c2
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_int_texp(lam, length, p):
+    """Integral over [0, length] of t^p e^{lam t}, p = 0, 1, 2, complex lam."""
+    z = lam * length
+    if abs(z) < 1.0:
+        acc = 0.0 + 0.0j
+        term = 1.0 + 0.0j
+        for n in range(40):
+            acc += term / (n + p + 1)
+            term *= z / (n + 1)
+        return length ** (p + 1) * acc
+    ez = np.exp(z)
+    if p == 0:
+        return (ez - 1.0) / lam
+    if p == 1:
+        return (ez * (z - 1.0) + 1.0) / (lam * lam)
+    return (ez * (z * z - 2.0 * z + 2.0) - 2.0) / (lam * lam * lam)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_prod_int(a0, a1, a2, ca, b0, b1, b2, cb, lam_row, wt_row, nt, length):
+    """Integral over [0, length] of (a0 + a1 t + a2 t^2 + A(t)) (b0 + b1 t + b2 t^2 + B(t)),
+    A = sum_j w_j Re(ca_j e^{lam_j t}), B likewise (exact closed forms)."""
+    pa = (a0, a1, a2)
+    pb = (b0, b1, b2)
+    total = 0.0
+    for m in range(3):
+        for n in range(3):
+            e = m + n + 1
+            total += pa[m] * pb[n] * length**e / e
+    for j in range(nt):
+        lam = lam_row[j]
+        i0 = _sg_int_texp(lam, length, 0)
+        i1 = _sg_int_texp(lam, length, 1)
+        i2 = _sg_int_texp(lam, length, 2)
+        wt = wt_row[j]
+        total += wt * (cb[j] * (a0 * i0 + a1 * i1 + a2 * i2)).real
+        total += wt * (ca[j] * (b0 * i0 + b1 * i1 + b2 * i2)).real
+    for j in range(nt):
+        for m in range(nt):
+            prod = 0.5 * (
+                ca[j] * cb[m] * _sg_int_texp(lam_row[j] + lam_row[m], length, 0)
+                + ca[j] * cb[m].conjugate()
+                * _sg_int_texp(lam_row[j] + lam_row[m].conjugate(), length, 0)
+            )
+            total += wt_row[j] * wt_row[m] * prod.real
+    return total
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_piece_energy(tb, r, s, code, rr, dd, nt, nq, mu, vcmd, length, ws, wc, stats, i):
+    """Exact damping and sliding-friction losses over one piece (diagnostics)."""
+    wrow = ws[W_T4]
+    frow = ws[W_T3]
+    rho = ws[W_RHO]
+    ca = wc[1 + SG_NFN]
+    cb = wc[2 + SG_NFN]
+    lam_row = tb.clam[r, s]
+    wt_row = tb.cwt[r, s]
+    damp = 0.0
+    for k in range(nq):
+        bk = tb.sv[r, SV_B, k]
+        if bk == 0.0:
+            continue
+        for j in range(nq):
+            wrow[j] = 0.0
+        wrow[k] = 1.0
+        const = _sg_coord_functional(tb, r, s, rr, dd, nq, wrow, rho, True, frow)
+        c0, c1, c2 = _sg_functional_coefs(tb, r, s, dd, nt, frow, const, ws, wc, ca)
+        damp += bk * _sg_prod_int(c0, c1, c2, ca, c0, c1, c2, ca, lam_row, wt_row, nt, length)
+    stats[i, S_DAMP] += damp
+    friction = 0.0
+    for c in range(tb.si[r, SI_C]):
+        m = _sg_cmode(code, c)
+        if m != CM_SLIP_P and m != CM_SLIP_N:
+            continue
+        sg = 1.0 if m == CM_SLIP_P else -1.0
+        rz = _sg_force_row(tb, r, s, c, 1)
+        const_f = _sg_force_functional(tb, r, s, rz, rr, dd, nq, vcmd, rho, 1.0, frow, False)
+        f0, f1, f2 = _sg_functional_coefs(tb, r, s, dd, nt, frow, const_f, ws, wc, ca)
+        for j in range(nq):
+            wrow[j] = sg * tb.cg[r, c, CG_GY + j]
+        const_v = _sg_coord_functional(tb, r, s, rr, dd, nq, wrow, rho, True, frow)
+        v0, v1, v2 = _sg_functional_coefs(tb, r, s, dd, nt, frow, const_v, ws, wc, cb)
+        friction += mu * _sg_prod_int(f0, f1, f2, ca, v0, v1, v2, cb, lam_row, wt_row, nt, length)
+    stats[i, S_FRICTION_LOSS] += friction
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_piece_sensing(tb, r, s, rr, dd, nt, nq, omega, psi0, length, ws, wc, stats, i):
+    """Per module k: integral of s_k^2 and of s_k e^{i psi(t)} over the piece, with the
+    sensed charge s_k = sum kappa_j q_j of its modes and psi the square-wave phase."""
+    wrow = ws[W_T4]
+    frow = ws[W_T3]
+    rho = ws[W_RHO]
+    ca = wc[1 + SG_NFN]
+    lam_row = tb.clam[r, s]
+    wt_row = tb.cwt[r, s]
+    rot = complex(math.cos(psi0), math.sin(psi0))
+    iw = complex(0.0, omega)
+    for k in range(tb.si[r, SI_K]):
+        for j in range(nq):
+            wrow[j] = tb.sv[r, SV_GAIN, j] if tb.svi[r, j] == k else 0.0
+        const = _sg_coord_functional(tb, r, s, rr, dd, nq, wrow, rho, False, frow)
+        c0, c1, c2 = _sg_functional_coefs(tb, r, s, dd, nt, frow, const, ws, wc, ca)
+        stats[i, S_SENSE_RMS + k] += _sg_prod_int(
+            c0, c1, c2, ca, c0, c1, c2, ca, lam_row, wt_row, nt, length
+        )
+        acc = (
+            c0 * _sg_int_texp(iw, length, 0)
+            + c1 * _sg_int_texp(iw, length, 1)
+            + c2 * _sg_int_texp(iw, length, 2)
+        )
+        for j in range(nt):
+            lam = lam_row[j]
+            acc += wt_row[j] * 0.5 * (
+                ca[j] * _sg_int_texp(lam + iw, length, 0)
+                + ca[j].conjugate() * _sg_int_texp(lam.conjugate() + iw, length, 0)
+            )
+        acc *= rot
+        stats[i, S_SENSE_AMP + k] += acc.real
+        stats[i, S_SENSE_PHASE + k] += acc.imag
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_note_heights(tb, r, code, q, qd, exact, ground, x, i, stats, ws):
+    """CoM height (above the standing height), highest foot and |pitch| at a state."""
+    com = q[1] - tb.sf[r, SS_HREF] - ground
+    if com > stats[i, S_COM_MAX]:
+        stats[i, S_COM_MAX] = com
+    if com < stats[i, S_COM_MIN]:
+        stats[i, S_COM_MIN] = com
+    if com > x[i, XS_CYC_APEX]:
+        x[i, XS_CYC_APEX] = com
+    foot = -1e300
+    for c in range(tb.si[r, SI_C]):
+        if tb.cgi[r, c, 1] != RO_FOOT:
+            continue
+        _, pz, _, _, _, _ = _sg_point(tb, r, c, q, qd, exact, ws[W_T2], ws[W_T3])
+        foot = max(foot, pz - ground)
+    if foot > stats[i, S_FOOT_MAX]:
+        stats[i, S_FOOT_MAX] = foot
+    if foot > x[i, XS_CYC_FOOT]:
+        x[i, XS_CYC_FOOT] = foot
+    if abs(q[2]) > stats[i, S_PITCH_MAX]:
+        stats[i, S_PITCH_MAX] = abs(q[2])
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_flight_extrema(tb, r, s, rr, dd, nt, nq, ground, z0_com, vz0, length, ws, wc, x, i, stats):
+    """Flight piece: exact CoM apex, and each foot's highest point (Newton from the apex)."""
+    g = tb.sf[r, SS_G]
+    t_apex = vz0 / g if g > 0.0 else 0.0
+    if t_apex <= 0.0 or t_apex >= length:
+        return
+    com = z0_com + vz0 * t_apex - 0.5 * g * t_apex * t_apex - tb.sf[r, SS_HREF] - ground
+    if com > stats[i, S_COM_MAX]:
+        stats[i, S_COM_MAX] = com
+    if com > x[i, XS_CYC_APEX]:
+        x[i, XS_CYC_APEX] = com
+    z = ws[W_Z]
+    zd = ws[W_ZD]
+    qq = ws[W_QS]
+    qqd = ws[W_QDS]
+    u_mat = tb.cU[r, s]
+    best = -1e300
+    for c in range(tb.si[r, SI_C]):
+        if tb.cgi[r, c, 1] != RO_FOOT:
+            continue
+        t = t_apex
+        for _ in range(6):
+            _sg_z_at(tb, r, s, dd, nt, ws, wc, t, z, zd)
+            _sg_q_from_z(tb, r, s, rr, nq, z, zd, ws[W_RHO], qq, qqd)
+            f = tb.cg[r, c, CG_AZ] - ground
+            f1 = 0.0
+            f2 = 0.0
+            for k in range(nq):
+                gzk = tb.cg[r, c, CG_GZ + k]
+                f += gzk * qq[k]
+                f1 += gzk * qqd[k]
+                if gzk != 0.0:
+                    acc = 0.0
+                    for kk in range(rr):
+                        acc += u_mat[k, kk] * zd[rr + kk]
+                    f2 += gzk * acc
+            if f > best:
+                best = f
+            if f2 >= 0.0:
+                break
+            t_new = min(max(t - f1 / f2, 0.0), length)
+            if abs(t_new - t) < 1e-12:
+                break
+            t = t_new
+    if best > stats[i, S_FOOT_MAX]:
+        stats[i, S_FOOT_MAX] = best
+    if best > x[i, XS_CYC_FOOT]:
+        x[i, XS_CYC_FOOT] = best
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_record(tb, r, code, q, qd, exact, t, vcmd, rec, stats, i, ws):
+    k = int(stats[i, S_REC])
+    if k >= rec.shape[0]:
+        return
+    rec[k, SR_T] = t
+    rec[k, SR_Y] = q[0]
+    rec[k, SR_Z] = q[1]
+    rec[k, SR_TH] = q[2]
+    rec[k, SR_VY] = qd[0]
+    rec[k, SR_VZ] = qd[1]
+    rec[k, SR_THD] = qd[2]
+    rec[k, SR_VCMD] = vcmd
+    rec[k, SR_CODE] = code
+    nf = 0
+    for c in range(tb.si[r, SI_C]):
+        if tb.cgi[r, c, 1] != RO_FOOT or nf >= 4:
+            continue
+        py, pz, _, _, _, _ = _sg_point(tb, r, c, q, qd, exact, ws[W_T2], ws[W_T3])
+        rec[k, SR_FEET + 2 * nf] = py
+        rec[k, SR_FEET + 2 * nf + 1] = pz
+        nf += 1
+    stats[i, S_REC] = k + 1
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_deriv(tb, r, code, sv, vcmd, exact, mu, ws, wm, wi, out):
+    """out = d/dt (Q, Q') for configuration ``code``; False if D is singular."""
+    nq = tb.si[r, SI_NQ]
+    nrow = _sg_dynamics(tb, r, code, sv[:nq], sv[nq : 2 * nq], vcmd, exact, mu, ws, wm, wi, False)
+    for j in range(nq):
+        out[j] = sv[nq + j]
+        out[nq + j] = ws[W_ACC, j]
+    return nrow >= 0
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_rk4_step(tb, r, code, sv, vcmd, exact, mu, h, out, ws, wm, wi):
+    n2 = 2 * tb.si[r, SI_NQ]
+    k1 = ws[W_K1]
+    k2 = ws[W_K2]
+    k3 = ws[W_K3]
+    k4 = ws[W_K4]
+    tmp = ws[W_ST]
+    _sg_deriv(tb, r, code, sv, vcmd, exact, mu, ws, wm, wi, k1)
+    for j in range(n2):
+        tmp[j] = sv[j] + 0.5 * h * k1[j]
+    _sg_deriv(tb, r, code, tmp, vcmd, exact, mu, ws, wm, wi, k2)
+    for j in range(n2):
+        tmp[j] = sv[j] + 0.5 * h * k2[j]
+    _sg_deriv(tb, r, code, tmp, vcmd, exact, mu, ws, wm, wi, k3)
+    for j in range(n2):
+        tmp[j] = sv[j] + h * k3[j]
+    _sg_deriv(tb, r, code, tmp, vcmd, exact, mu, ws, wm, wi, k4)
+    for j in range(n2):
+        out[j] = sv[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_event_values(tb, r, code, sv, vcmd, exact, mu, ground, nfn, ws, wm, wi, out):
+    """Direct values of the configuration's event functions at state sv (RK4 path)."""
+    nq = tb.si[r, SI_NQ]
+    q = sv[:nq]
+    qd = sv[nq : 2 * nq]
+    need_forces = False
+    for k in range(nfn):
+        kind = wi[WI_KIND, k]
+        if kind == SE_LIFT or kind == SE_CONE_POS or kind == SE_CONE_NEG:
+            need_forces = True
+    nrow = 0
+    if need_forces:
+        nrow = _sg_dynamics(tb, r, code, q, qd, vcmd, exact, mu, ws, wm, wi, False)
+    lam = ws[W_LAM]
+    for k in range(nfn):
+        kind = wi[WI_KIND, k]
+        c = wi[WI_CON, k]
+        if kind == SE_TUMBLE:
+            out[k] = tb.sf[r, SS_TUMBLE] - c * q[2]
+            continue
+        if kind == SE_TOUCH or kind == SE_SLIPSTOP:
+            _, pz, vy, _, _, _ = _sg_point(tb, r, c, q, qd, exact, ws[W_T2], ws[W_T3])
+            if kind == SE_TOUCH:
+                out[k] = pz - ground
+            else:
+                out[k] = vy if _sg_cmode(code, c) == CM_SLIP_P else -vy
+            continue
+        fy = 0.0
+        fz = 0.0
+        for a in range(nrow):
+            if wi[WI_ROWC, a] == c:
+                if wi[WI_ROWD, a] == 0:
+                    fy = lam[a]
+                else:
+                    fz = lam[a]
+        if kind == SE_LIFT:
+            out[k] = fz
+        elif kind == SE_CONE_POS:
+            out[k] = mu * fz - fy
+        else:
+            out[k] = mu * fz + fy
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _sg_event_scale(tb, r, kind):
+    if kind == SE_TOUCH:
+        return tb.sf[r, SS_HREF]
+    if kind == SE_SLIPSTOP:
+        return 1e-3
+    if kind == SE_TUMBLE:
+        return 1.0
+    return tb.sf[r, SS_M] * tb.sf[r, SS_G]
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_energy_switch(tb, r, v_from, v_to):
+    """Charging energy (J) of one switch of every module's PZT (bipolar or literal)."""
+    c = tb.sf[r, SS_CAP]
+    if tb.si[r, SI_LITERAL] == 1:
+        return 0.5 * c * v_to * v_to
+    dv = v_to - v_from
+    return 0.5 * c * dv * dv
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_active_mask(tb, r, code):
+    mask = 0
+    for c in range(tb.si[r, SI_C]):
+        if _sg_cmode(code, c) != CM_OFF:
+            mask |= 1 << c
+    return mask
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_settle(tb, r, x, ix, i, code_old, tmask, vcmd, exact, ws, wm, wi, stats, ev_kind, ev_c):
+    """Resolve the configuration at an instant and enter it (velocity projection)."""
+    nq = tb.si[r, SI_NQ]
+    q = x[i, XS_Q : XS_Q + nq]
+    qd = x[i, XS_QD : XS_QD + nq]
+    mu = tb.sf[r, SS_MU]
+    new, st = _sg_resolve(tb, r, code_old, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_c)
+    if st != OK:
+        return st
+    for c in range(tb.si[r, SI_C]):
+        if _sg_cmode(code_old, c) != CM_OFF and _sg_cmode(new, c) == CM_OFF:
+            stats[i, S_LIFTOFFS] += 1.0
+        if tb.cgi[r, c, 1] == RO_CORNER and _sg_cmode(new, c) != CM_OFF:
+            ix[i, IS_CODE] = new
+            return _SG_TUMBLE
+    ix[i, IS_CODE] = new
+    if not _sg_project(tb, r, new, q, qd, exact, mu, ws, wm, wi, stats, i):
+        return ERR_CONSISTENCY
+    return OK
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_apply_event(tb, x, ix, i, kind, c, vcmd, exact, ws, wm, wi, stats):
+    """Apply an event at the current instant; returns a status (or _SG_TUMBLE)."""
+    r = ix[i, IS_ROBOT]
+    nq = tb.si[r, SI_NQ]
+    q = x[i, XS_Q : XS_Q + nq]
+    qd = x[i, XS_QD : XS_QD + nq]
+    code = ix[i, IS_CODE]
+    ground = x[i, XS_GROUND]
+    mu = tb.sf[r, SS_MU]
+    if kind == SE_TUMBLE or (kind == SE_TOUCH and tb.cgi[r, c, 1] == RO_CORNER):
+        return _SG_TUMBLE
+    if kind == SE_TOUCH:
+        imask = 1 << c
+        gtol = 1e-12 * tb.sf[r, SS_HREF]
+        for cc in range(tb.si[r, SI_C]):
+            if cc == c or _sg_cmode(code, cc) != CM_OFF or tb.cgi[r, cc, 1] == RO_CORNER:
+                continue
+            _, pz, _, vz, _, _ = _sg_point(tb, r, cc, q, qd, exact, ws[W_T2], ws[W_T3])
+            if pz - ground <= gtol and vz < 0.0:
+                imask |= 1 << cc
+        before = stats[i, S_IMPACTS]
+        new = _sg_impact(tb, r, code, imask, q, qd, exact, ws, wm, wi, stats, i)
+        if new < 0:
+            return ERR_CONSISTENCY
+        x[i, XS_CYC_IMPACTS] += stats[i, S_IMPACTS] - before
+        ix[i, IS_CODE] = new
+        return _sg_settle(
+            tb, r, x, ix, i, new, _sg_active_mask(tb, r, new) | imask, vcmd, exact, ws, wm, wi,
+            stats, SE_NONE, -1,
+        )
+    if kind == SE_SLIPSTOP:
+        code = _sg_with(code, c, CM_STICK)
+        ix[i, IS_CODE] = code
+        if not _sg_project(tb, r, code, q, qd, exact, mu, ws, wm, wi, stats, i):
+            return ERR_CONSISTENCY
+    return _sg_settle(
+        tb, r, x, ix, i, code, _sg_active_mask(tb, r, code), vcmd, exact, ws, wm, wi, stats,
+        kind, c,
+    )
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_time_split(tb, r, code, length, x, i, stats):
+    """Airborne / foot / slip time bookkeeping of a piece of ``length`` s."""
+    all_off = True
+    any_foot_down = False
+    any_foot_up = False
+    any_slip = False
+    for c in range(tb.si[r, SI_C]):
+        m = _sg_cmode(code, c)
+        if m != CM_OFF:
+            all_off = False
+        if tb.cgi[r, c, 1] == RO_FOOT:
+            if m == CM_OFF:
+                any_foot_up = True
+            else:
+                any_foot_down = True
+                if m != CM_STICK:
+                    any_slip = True
+    if all_off:
+        stats[i, S_AIRBORNE] += length
+        x[i, XS_CYC_AIR] += length
+    if not any_foot_down:
+        stats[i, S_NOFOOT_T] += length
+    if any_foot_up:
+        stats[i, S_FOOTUP_T] += length
+    if any_slip:
+        stats[i, S_SLIP_TIME] += length
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, wc, wi, omega):
+    """Advance lane i to t_stop under the constant command XS_VCMD; returns a status,
+    SG_NEED_CONFIG (state untouched at the start of the piece) or _SG_TUMBLE."""
+    r = ix[i, IS_ROBOT]
+    nq = tb.si[r, SI_NQ]
+    vcmd = x[i, XS_VCMD]
+    integrator = int(opts[O_INTEGRATOR])
+    exact_kin = integrator == SG_RK4_EXACT
+    max_events = int(opts[O_MAX_EVENTS])
+    diag = opts[O_DIAGNOSTICS] > 0.5
+    rec_dt = opts[O_REC_DT]
+    recording = rec.shape[0] > 0 and rec_dt > 0.0
+    mu = tb.sf[r, SS_MU]
+    ground = x[i, XS_GROUND]
+    q = x[i, XS_Q : XS_Q + nq]
+    qd = x[i, XS_QD : XS_QD + nq]
+    n_events = 0
+    last_event_t = -1.0
+    same_instant = 0
+    while True:
+        t_now = x[i, XS_T]
+        horizon = t_stop - t_now
+        if horizon <= 0.0:
+            x[i, XS_T] = t_stop
+            return OK
+        code = ix[i, IS_CODE]
+        nfn = _sg_event_list(tb, r, code, mu, wi)
+        t_event = horizon
+        kind = SE_NONE
+        ev_c = -1
+        t_begin = 1e-12 if same_instant >= 3 else 0.0
+        z0_com = q[1]
+        vz0 = qd[1]
+        if integrator == 0:
+            s = _sg_slot(tb, r, code)
+            if s < 0:
+                ix[i, IS_NEED] = code
+                return SG_NEED_CONFIG
+            rr, dd, nt = _sg_piece_setup(tb, r, s, q, qd, vcmd, ws, wc)
+            _sg_event_functionals(tb, r, s, rr, dd, nfn, mu, ground, vcmd, ws, we, wi)
+            _sg_event_coefs(tb, r, s, dd, nt, nfn, ws, we, wc)
+            for k in range(nfn):
+                root, n_eval = _first_root(
+                    we[k, WE_C0],
+                    we[k, WE_C1],
+                    we[k, WE_C2],
+                    wc[1:],
+                    k,
+                    tb.clam[r, s],
+                    tb.cwt[r, s],
+                    nt,
+                    t_event,
+                    ws[W_MAG],
+                    ws[W_ABSL],
+                    t_begin,
+                )
+                stats[i, S_ROOT_ITERATIONS] += n_eval
+                if root == -2.0:
+                    return ERR_ROOT
+                if root >= 0.0 and (kind == SE_NONE or root < t_event):
+                    t_event = root
+                    kind = wi[WI_KIND, k]
+                    ev_c = wi[WI_CON, k]
+            z = ws[W_Z]
+            zd = ws[W_ZD]
+            if recording:
+                t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
+                while t_s <= t_now + t_event and stats[i, S_REC] < rec.shape[0]:
+                    tau = max(t_s - t_now, 0.0)
+                    _sg_z_at(tb, r, s, dd, nt, ws, wc, tau, z, zd)
+                    _sg_q_from_z(tb, r, s, rr, nq, z, zd, ws[W_RHO], ws[W_QS], ws[W_QDS])
+                    _sg_record(
+                        tb, r, code, ws[W_QS], ws[W_QDS], False, t_now + tau, vcmd, rec, stats,
+                        i, ws,
+                    )
+                    t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
+            if code == 0:
+                _sg_flight_extrema(
+                    tb, r, s, rr, dd, nt, nq, ground, z0_com, vz0, t_event, ws, wc, x, i, stats
+                )
+            if diag:
+                _sg_piece_energy(tb, r, s, code, rr, dd, nt, nq, mu, vcmd, t_event, ws, wc, stats, i)
+                for k in range(nq):
+                    ws[W_T4, k] = q[k]
+            psi0 = x[i, XS_PH] + omega * (t_now - x[i, XS_PHT])
+            _sg_piece_sensing(tb, r, s, rr, dd, nt, nq, omega, psi0, t_event, ws, wc, stats, i)
+            _sg_z_at(tb, r, s, dd, nt, ws, wc, t_event, z, zd)
+            _sg_q_from_z(tb, r, s, rr, nq, z, zd, ws[W_RHO], q, qd)
+            if diag:
+                work = 0.0
+                for k in range(nq):
+                    work += tb.sv[r, SV_GAIN, k] * vcmd * (q[k] - ws[W_T4, k])
+                stats[i, S_W_ACT] += work
+        else:
+            hstep = opts[O_RK4_STEP]
+            s0 = ws[W_S0]
+            snew = ws[W_SN]
+            prev = ws[W_EVP]
+            tol = ws[W_EVT]
+            vals = ws[W_EVV]
+            for k in range(nq):
+                s0[k] = q[k]
+                s0[nq + k] = qd[k]
+            _sg_event_values(tb, r, code, s0, vcmd, exact_kin, mu, ground, nfn, ws, wm, wi, prev)
+            for k in range(nfn):
+                tol[k] = 1e-12 * (abs(prev[k]) + _sg_event_scale(tb, r, wi[WI_KIND, k]))
+                if t_begin == 0.0 and prev[k] < -1e3 * tol[k] and kind == SE_NONE:
+                    kind = wi[WI_KIND, k]
+                    ev_c = wi[WI_CON, k]
+                    t_event = 0.0
+            tau = 0.0
+            sens = ws[W_T4]
+            while kind == SE_NONE and tau < horizon:
+                hs = min(hstep, horizon - tau)
+                if horizon - tau - hs < 1e-3 * hstep:
+                    hs = horizon - tau
+                _sg_rk4_step(tb, r, code, s0, vcmd, exact_kin, mu, hs, snew, ws, wm, wi)
+                _sg_event_values(
+                    tb, r, code, snew, vcmd, exact_kin, mu, ground, nfn, ws, wm, wi, vals
+                )
+                best = hs
+                for k in range(nfn):
+                    if vals[k] <= 0.0 and prev[k] >= -tol[k]:
+                        lo = 0.0
+                        hi = hs
+                        for _ in range(60):
+                            mid = 0.5 * (lo + hi)
+                            _sg_rk4_step(
+                                tb, r, code, s0, vcmd, exact_kin, mu, mid, ws[W_QS], ws, wm, wi
+                            )
+                            _sg_event_values(
+                                tb, r, code, ws[W_QS], vcmd, exact_kin, mu, ground, nfn, ws,
+                                wm, wi, ws[W_QDS],
+                            )
+                            if ws[W_QDS, k] <= 0.0:
+                                hi = mid
+                            else:
+                                lo = mid
+                        if kind == SE_NONE or hi < best:
+                            best = hi
+                            kind = wi[WI_KIND, k]
+                            ev_c = wi[WI_CON, k]
+                    prev[k] = vals[k]
+                if kind != SE_NONE:
+                    _sg_rk4_step(tb, r, code, s0, vcmd, exact_kin, mu, best, snew, ws, wm, wi)
+                    hs = best
+                # sensing by the trapezoid rule over the step
+                psi_a = x[i, XS_PH] + omega * (t_now + tau - x[i, XS_PHT])
+                psi_b = psi_a + omega * hs
+                for mk in range(tb.si[r, SI_K]):
+                    sa = 0.0
+                    sb = 0.0
+                    for k in range(nq):
+                        if tb.svi[r, k] == mk:
+                            sa += tb.sv[r, SV_GAIN, k] * s0[k]
+                            sb += tb.sv[r, SV_GAIN, k] * snew[k]
+                    stats[i, S_SENSE_RMS + mk] += 0.5 * hs * (sa * sa + sb * sb)
+                    stats[i, S_SENSE_AMP + mk] += 0.5 * hs * (
+                        sa * math.cos(psi_a) + sb * math.cos(psi_b)
+                    )
+                    stats[i, S_SENSE_PHASE + mk] += 0.5 * hs * (
+                        sa * math.sin(psi_a) + sb * math.sin(psi_b)
+                    )
+                if recording:
+                    t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
+                    while t_s <= t_now + tau + hs and stats[i, S_REC] < rec.shape[0]:
+                        sub = max(t_s - t_now - tau, 0.0)
+                        _sg_rk4_step(tb, r, code, s0, vcmd, exact_kin, mu, sub, ws[W_QS], ws, wm, wi)
+                        _sg_record(
+                            tb, r, code, ws[W_QS][:nq], ws[W_QS][nq : 2 * nq], exact_kin,
+                            t_now + tau + sub, vcmd, rec, stats, i, ws,
+                        )
+                        t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
+                tau += hs
+                for k in range(2 * nq):
+                    s0[k] = snew[k]
+                _sg_note_heights(
+                    tb, r, code, s0[:nq], s0[nq : 2 * nq], exact_kin, ground, x, i, stats, ws
+                )
+            if kind != SE_NONE:
+                t_event = tau
+            else:
+                t_event = horizon
+            for k in range(nq):
+                q[k] = s0[k]
+                qd[k] = s0[nq + k]
+            if code == 0:
+                g = tb.sf[r, SS_G]
+                t_apex = vz0 / g if g > 0.0 else 0.0
+                if 0.0 < t_apex < t_event:
+                    com = z0_com + vz0 * t_apex - 0.5 * g * t_apex * t_apex
+                    com -= tb.sf[r, SS_HREF] + ground
+                    if com > stats[i, S_COM_MAX]:
+                        stats[i, S_COM_MAX] = com
+                    if com > x[i, XS_CYC_APEX]:
+                        x[i, XS_CYC_APEX] = com
+        _sg_time_split(tb, r, code, t_event, x, i, stats)
+        if kind == SE_NONE:
+            x[i, XS_T] = t_stop
+        else:
+            x[i, XS_T] = t_now + t_event
+        _sg_note_heights(tb, r, code, q, qd, exact_kin, ground, x, i, stats, ws)
+        finite = True
+        for k in range(nq):
+            if not (math.isfinite(q[k]) and math.isfinite(qd[k])):
+                finite = False
+        if not finite:
+            return ERR_NONFINITE
+        if kind == SE_NONE:
+            return OK
+        t_abs = x[i, XS_T]
+        same_instant = same_instant + 1 if t_abs == last_event_t else 0
+        last_event_t = t_abs
+        n_events += 1
+        stats[i, S_EVENTS] += 1.0
+        if n_events > stats[i, S_MAX_EVENTS_HALF]:
+            stats[i, S_MAX_EVENTS_HALF] = n_events
+        if n_events > max_events:
+            return ERR_EVENT_CAP
+        status = _sg_apply_event(tb, x, ix, i, kind, ev_c, vcmd, exact_kin, ws, wm, wi, stats)
+        row = int(stats[i, S_EVLOG])
+        if row < evlog.shape[0]:
+            evlog[row, L_T] = x[i, XS_T]
+            evlog[row, L_KIND] = kind
+            evlog[row, L_MODE] = ix[i, IS_CODE]
+            evlog[row, L_FOOT_Y] = ev_c
+            evlog[row, L_FOOT_Z] = 0.0
+            stats[i, S_EVLOG] = row + 1
+        if status != OK:
+            return status
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_at_rest(tb, x, ix, i, vcmd_before, ws, wc):
+    """Hop criterion (model.md 10) for modules: every foot on the ground and the deviation
+    energy (kinetic + elastic, from the configuration's equilibrium at the old drive level)
+    below 0.05^2 of 1/2 sum (2 kappa V)^2 / k. Returns 1 at rest, 0 not, -1 table missing."""
+    r = ix[i, IS_ROBOT]
+    code = ix[i, IS_CODE]
+    for c in range(tb.si[r, SI_C]):
+        if tb.cgi[r, c, 1] == RO_FOOT and _sg_cmode(code, c) == CM_OFF:
+            return 0
+    s = _sg_slot(tb, r, code)
+    if s < 0:
+        return -1
+    nq = tb.si[r, SI_NQ]
+    q = x[i, XS_Q : XS_Q + nq]
+    qd = x[i, XS_QD : XS_QD + nq]
+    rr, dd, nt = _sg_piece_setup(tb, r, s, q, qd, vcmd_before, ws, wc)
+    # elastic deviation: the oscillating (non-nilpotent) part z0 - PN z0 - weq, mapped to Q
+    z0 = ws[W_Z0]
+    zn = ws[W_T1]
+    weq = ws[W_WEQ]
+    dev_z = ws[W_T3]
+    for d in range(dd):
+        dev_z[d] = z0[d] - zn[d] - weq[d]
+    u_mat = tb.cU[r, s]
+    dev = _sg_kinetic(tb, r, qd)
+    for k in range(nq):
+        kk_stiff = tb.sv[r, SV_K, k]
+        if kk_stiff == 0.0:
+            continue
+        dq = 0.0
+        for kk in range(rr):
+            dq += u_mat[k, kk] * dev_z[kk]
+        dev += 0.5 * kk_stiff * dq * dq
+    ref = tb.sf[r, SS_RESTCOEF] * vcmd_before * vcmd_before
+    return 1 if dev < 0.0025 * ref else 0
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_close_cycle(x, i, stats, cyc):
+    k = int(stats[i, S_CYCLES])
+    apex = x[i, XS_CYC_APEX]
+    clear = x[i, XS_CYC_FOOT]
+    if k < cyc.shape[0]:
+        cyc[k, C_T] = x[i, XS_T]
+        cyc[k, C_APEX] = apex
+        cyc[k, C_CLEAR] = clear
+        cyc[k, C_IMPACTS] = x[i, XS_CYC_IMPACTS]
+        cyc[k, C_AIR] = x[i, XS_CYC_AIR]
+    stats[i, S_CYCLES] += 1.0
+    if x[i, XS_CYC_IMPACTS] > 0.0:
+        stats[i, S_CYC_IMPACT] += 1.0
+    stats[i, S_APEX_SUM] += apex
+    stats[i, S_APEX_SQ] += apex * apex
+    stats[i, S_CLEAR_SUM] += clear
+    x[i, XS_CYC_APEX] = -1e300
+    x[i, XS_CYC_FOOT] = -1e300
+    x[i, XS_CYC_IMPACTS] = 0.0
+    x[i, XS_CYC_AIR] = 0.0
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_finish(tb, x, ix, i, stats):
+    """End of a call: progress, lock-in readings, done flag."""
+    r = ix[i, IS_ROBOT]
+    stats[i, S_PROGRESS] = x[i, XS_Q] - x[i, XS_YSTART]
+    dur = stats[i, S_DURATION]
+    for k in range(tb.si[r, SI_K]):
+        sq = stats[i, S_SENSE_RMS + k]
+        re = stats[i, S_SENSE_AMP + k]
+        im = stats[i, S_SENSE_PHASE + k]
+        stats[i, S_SENSE_RMS + k] = math.sqrt(max(sq, 0.0) / dur) if dur > 0.0 else 0.0
+        stats[i, S_SENSE_AMP + k] = 2.0 * math.sqrt(re * re + im * im) / dur if dur > 0.0 else 0.0
+        stats[i, S_SENSE_PHASE + k] = math.atan2(re, im)
+    if ix[i, IS_TUMBLED] == 1:
+        stats[i, S_TUMBLED] = 1.0
+        stats[i, S_TUMBLE_T] = x[i, XS_TUMBLE_T]
+    ix[i, IS_STARTED] = 0
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_advance_lane(
+    tb, x, ix, i, freq_hz, volt_v, duration_s, stats, status, rec, cyc, evlog, opts, ws, wm, we,
+    wc, wi,
+):
+    """Advance lane i by duration_s under a square wave (freq_hz, volt_v), resumable after
+    SG_NEED_CONFIG: a fresh call (IS_STARTED == 0) resets the statistics."""
+    r = ix[i, IS_ROBOT]
+    exact_kin = int(opts[O_INTEGRATOR]) == SG_RK4_EXACT
+    omega = _TWO_PI * freq_hz
+    status[i] = OK
+    if ix[i, IS_STARTED] == 0:
+        for c in range(NSTAT):
+            stats[i, c] = 0.0
+        stats[i, S_COM_MAX] = -1e300
+        stats[i, S_COM_MIN] = 1e300
+        stats[i, S_FOOT_MAX] = -1e300
+        stats[i, S_FOOT_MIN] = 1e300
+        stats[i, S_TUMBLE_T] = -1.0
+        stats[i, S_DURATION] = duration_s
+        x[i, XS_TEND] = x[i, XS_T] + duration_s
+        x[i, XS_YSTART] = x[i, XS_Q]
+        x[i, XS_PHT] = x[i, XS_T]
+        ix[i, IS_STARTED] = 1
+        if ix[i, IS_TUMBLED] == 1:
+            ph = x[i, XS_PH] + omega * duration_s
+            x[i, XS_PH] = ph - _TWO_PI * math.floor(ph / _TWO_PI)
+            x[i, XS_T] = x[i, XS_TEND]
+            x[i, XS_PHT] = x[i, XS_T]
+            for c in range(NSTAT):
+                stats[i, c] = 0.0
+            stats[i, S_DURATION] = duration_s
+            _sg_finish(tb, x, ix, i, stats)
+            return
+        nq = tb.si[r, SI_NQ]
+        _sg_note_heights(
+            tb, r, ix[i, IS_CODE], x[i, XS_Q : XS_Q + nq], x[i, XS_QD : XS_QD + nq], exact_kin,
+            x[i, XS_GROUND], x, i, stats, ws,
+        )
+        theta = x[i, XS_PH]
+        level = volt_v if theta < math.pi else -volt_v
+        if level != x[i, XS_VCMD]:
+            stats[i, S_ENERGY] += _sg_energy_switch(tb, r, x[i, XS_VCMD], level)
+            stats[i, S_SWITCHES] += 1.0
+            x[i, XS_VCMD] = level
+            code = ix[i, IS_CODE]
+            st = _sg_settle(
+                tb, r, x, ix, i, code, _sg_active_mask(tb, r, code), level, exact_kin, ws, wm,
+                wi, stats, SE_NONE, -1,
+            )
+            if st == _SG_TUMBLE:
+                ix[i, IS_TUMBLED] = 1
+                x[i, XS_TUMBLE_T] = x[i, XS_T]
+            elif st != OK:
+                status[i] = st
+                ix[i, IS_STARTED] = 0
+                return
+        if rec.shape[0] > 0 and opts[O_REC_DT] > 0.0 and stats[i, S_REC] == 0.0:
+            if x[i, XS_T] >= opts[O_REC_T0]:
+                _sg_record(
+                    tb, r, ix[i, IS_CODE], x[i, XS_Q : XS_Q + nq], x[i, XS_QD : XS_QD + nq],
+                    exact_kin, x[i, XS_T], x[i, XS_VCMD], rec, stats, i, ws,
+                )
+    t_end = x[i, XS_TEND]
+    while ix[i, IS_TUMBLED] == 0:
+        theta = x[i, XS_PH]
+        t_ph = x[i, XS_PHT]
+        dtheta = (math.pi - theta) if theta < math.pi else (_TWO_PI - theta)
+        t_switch = t_ph + dtheta / omega
+        last = t_switch >= t_end - 1e-12 * max(1.0, abs(t_end))
+        st = _sg_run_interval(
+            tb, x, ix, i, t_end if last else t_switch, stats, rec, evlog, opts, ws, wm, we, wc,
+            wi, omega,
+        )
+        if st == SG_NEED_CONFIG:
+            status[i] = st
+            return
+        if st == _SG_TUMBLE:
+            ix[i, IS_TUMBLED] = 1
+            x[i, XS_TUMBLE_T] = x[i, XS_T]
+            break
+        if st != OK:
+            status[i] = st
+            ix[i, IS_STARTED] = 0
+            return
+        if last:
+            theta = theta + omega * (t_end - t_ph)
+            if theta >= _TWO_PI:
+                theta -= _TWO_PI
+            if theta >= _TWO_PI or theta < 0.0:
+                theta = 0.0
+            x[i, XS_PH] = theta
+            x[i, XS_PHT] = t_end
+            break
+        up = theta >= math.pi
+        old = x[i, XS_VCMD]
+        new = volt_v if up else -volt_v
+        rest = _sg_at_rest(tb, x, ix, i, old, ws, wc)
+        if rest < 0:
+            ix[i, IS_NEED] = ix[i, IS_CODE]
+            status[i] = SG_NEED_CONFIG
+            return
+        if up:
+            stats[i, S_UP] += 1.0
+            if rest == 1:
+                stats[i, S_UP_REST] += 1.0
+            _sg_close_cycle(x, i, stats, cyc)
+        else:
+            stats[i, S_DOWN] += 1.0
+            if rest == 1:
+                stats[i, S_DOWN_REST] += 1.0
+        stats[i, S_ENERGY] += _sg_energy_switch(tb, r, old, new)
+        stats[i, S_SWITCHES] += 1.0
+        x[i, XS_VCMD] = new
+        x[i, XS_PH] = 0.0 if up else math.pi
+        x[i, XS_PHT] = x[i, XS_T]
+        code = ix[i, IS_CODE]
+        st = _sg_settle(
+            tb, r, x, ix, i, code, _sg_active_mask(tb, r, code), new, exact_kin, ws, wm, wi,
+            stats, SE_NONE, -1,
+        )
+        if st == _SG_TUMBLE:
+            ix[i, IS_TUMBLED] = 1
+            x[i, XS_TUMBLE_T] = x[i, XS_T]
+            break
+        if st != OK:
+            status[i] = st
+            ix[i, IS_STARTED] = 0
+            return
+    if ix[i, IS_TUMBLED] == 1:
+        # the lane stops: the clock runs on to the end of the call, nothing moves
+        t_ph = x[i, XS_PHT]
+        ph = x[i, XS_PH] + omega * (t_end - t_ph)
+        x[i, XS_PH] = ph - _TWO_PI * math.floor(ph / _TWO_PI)
+        x[i, XS_PHT] = t_end
+        nq = tb.si[r, SI_NQ]
+        for k in range(nq):
+            x[i, XS_QD + k] = 0.0
+    x[i, XS_T] = t_end
+    _sg_finish(tb, x, ix, i, stats)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def sag_advance_batch(
+    tb, x, ix, run, freq_hz, volt_v, duration_s, stats, status, rec, cyc, evlog, opts, ws, wm,
+    we, wc, wi,
+):
+    """Advance the lanes with ``run[i] == 1`` (parallel lanes); sagittal robots.
+
+    Shapes: x (N, SG_NX), ix (N, SG_NI) int64, run (N,) int64, freq_hz/volt_v/duration_s
+    (N,), stats (N, NSTAT), status (N,) int64 (OK, an ERR_* code or SG_NEED_CONFIG: the
+    lane waits at the start of a piece for the table of configuration ix[i, IS_NEED]);
+    rec (R, SG_NREC), cyc (C, NCYC), evlog (E, NLOG) lane-0 buffers; opts (NOPT,);
+    scratch ws (N, SG_NWS, SG_W), wm (N, SG_NWM, SG_NR, SG_W), we (N, SG_NFN, SG_W),
+    wc (N, SG_NFN + 3, SG_W) complex, wi (N, SG_NWI, SG_W) int64.
+    """
+    for i in prange(x.shape[0]):
+        if run[i] == 1:
+            _sg_advance_lane(
+                tb, x, ix, i, freq_hz[i], volt_v[i], duration_s[i], stats, status,
+                rec if i == 0 else rec[:0], cyc if i == 0 else cyc[:0],
+                evlog if i == 0 else evlog[:0], opts, ws[i], wm[i], we[i], wc[i], wi[i],
+            )
+
+
+@njit(cache=True, error_model="numpy")
+def sag_advance_serial(
+    tb, x, ix, run, freq_hz, volt_v, duration_s, stats, status, rec, cyc, evlog, opts, ws, wm,
+    we, wc, wi,
+):
+    """Same as :func:`sag_advance_batch` on one thread."""
+    for i in range(x.shape[0]):
+        if run[i] == 1:
+            _sg_advance_lane(
+                tb, x, ix, i, freq_hz[i], volt_v[i], duration_s[i], stats, status,
+                rec if i == 0 else rec[:0], cyc if i == 0 else cyc[:0],
+                evlog if i == 0 else evlog[:0], opts, ws[i], wm[i], we[i], wc[i], wi[i],
+            )
+
+
+@njit(cache=True, error_model="numpy")
+def sag_mechanical_energy(tb, x, ix, out):
+    """Kinetic + elastic + gravitational energy (J) of every lane into out (N,)."""
+    for i in range(x.shape[0]):
+        r = ix[i, IS_ROBOT]
+        nq = tb.si[r, SI_NQ]
+        out[i] = _sg_mech_energy(tb, r, x[i, XS_Q : XS_Q + nq], x[i, XS_QD : XS_QD + nq])
+
+
+@njit(cache=True, error_model="numpy")
+def sag_contact_positions(tb, x, ix, exact, out, ws):
+    """Positions (y, z) of every contact of every lane into out (N, SG_NC, 2) (m)."""
+    for i in range(x.shape[0]):
+        r = ix[i, IS_ROBOT]
+        nq = tb.si[r, SI_NQ]
+        for c in range(tb.si[r, SI_C]):
+            py, pz, _, _, _, _ = _sg_point(
+                tb, r, c, x[i, XS_Q : XS_Q + nq], x[i, XS_QD : XS_QD + nq], exact, ws[0], ws[1]
+            )
+            out[i, c, 0] = py
+            out[i, c, 1] = pz

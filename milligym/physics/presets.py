@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from milligym.physics.robot import Robot
+from milligym.physics.sagittal import SagittalRobot, split_symmetric
 
 
 def table2() -> Robot:
@@ -166,21 +167,67 @@ PRESETS: dict[str, Callable[[], Robot]] = {
 }
 
 
+def biped_modules() -> SagittalRobot:
+    """Provisional sagittal biped: the calibrated ``biped`` as one module under the CoM.
+
+    ``split_symmetric(biped(), 1)`` with pitch free and flanges at the body ends (+/-5.5 mm)
+    0.3 mm above the feet (the paper's biped "receives some intentional aid from the
+    flanges extended in front and behind the legs", Sec. 5.1); feet 1.6 mm below the CoM
+    (half the 3.2 mm body height), J of the 11 x 3.2 mm box. Not calibrated.
+    """
+    return split_symmetric(biped(), 1, flanges=True, name="biped_modules")
+
+
+def quadruped_modules() -> SagittalRobot:
+    """Provisional sagittal quadruped: the calibrated ``quadruped`` split into 2 modules.
+
+    Each module 1/2 of the collective masses, stiffnesses, dampings, gains and PZT
+    capacitance, at -/+3.5 mm (even spacing over the 14 mm body), feet 1.5 mm below the
+    CoM, flanges at the body ends 0.3 mm above the feet, J of the 14 x 3 mm box. Not
+    calibrated (docs/model_sagittal.md lists what it does).
+    """
+    return split_symmetric(quadruped(), 2, flanges=True, name="quadruped_modules")
+
+
+def hexapod_modules() -> SagittalRobot:
+    """Provisional sagittal hexapod: the calibrated ``hexapod`` split into 3 modules.
+
+    Each module 1/3 of the collective parameters, at -7, 0, +7 mm along the 21 mm body,
+    feet 1.5 mm below the CoM, flanges at the body ends 0.3 mm above the feet, J of the
+    21 x 3 mm box. Not calibrated.
+    """
+    return split_symmetric(hexapod(), 3, flanges=True, name="hexapod_modules")
+
+
+#: sagittal (leg-module, pitch) presets; ``get_robot`` accepts these names too
+SAGITTAL_PRESETS: dict[str, Callable[[], SagittalRobot]] = {
+    "biped_modules": biped_modules,
+    "quadruped_modules": quadruped_modules,
+    "hexapod_modules": hexapod_modules,
+}
+
+
+def sagittal_robot_names() -> tuple[str, ...]:
+    """Names of the sagittal presets (also accepted by :func:`get_robot`)."""
+    return tuple(sorted(SAGITTAL_PRESETS))
+
+
 def robot_names() -> tuple[str, ...]:
     """Names accepted by :func:`get_robot`."""
     return tuple(sorted(PRESETS))
 
 
-def get_robot(robot: str | Robot) -> Robot:
-    """A preset by name, or ``robot`` itself if it already is a :class:`Robot`."""
-    if isinstance(robot, Robot):
+def get_robot(robot: str | Robot | SagittalRobot) -> Robot | SagittalRobot:
+    """A preset by name, or ``robot`` itself if it already is a :class:`Robot` or a
+    :class:`~milligym.physics.sagittal.SagittalRobot`."""
+    if isinstance(robot, (Robot, SagittalRobot)):
         return robot
     if not isinstance(robot, str):
         raise TypeError(f"robot must be a preset name or a Robot, got {robot!r}")
-    try:
-        factory = PRESETS[robot]
-    except KeyError:
+    factory = PRESETS.get(robot) or SAGITTAL_PRESETS.get(robot)
+    if factory is None:
         raise ValueError(
-            f"unknown robot {robot!r}; presets are {', '.join(robot_names())}"
-        ) from None
+            f"unknown robot {robot!r}; presets are "
+            f"{', '.join(robot_names() + sagittal_robot_names())}"
+        )
     return factory()
