@@ -2288,6 +2288,11 @@ def _sg_check(tb, r, code, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_
         elif (tmask >> c) & 1:
             if vz > 1e-9 * vscale:
                 continue  # separating
+            if ev_kind == SE_LIFT and ev_c == c:
+                # the root search found its normal force reaching zero: the contact leaves
+                # (its free normal acceleration is zero up to the search's residual, which
+                # must not decide; model.md 7)
+                continue
             ascale = abs(gmz)
             for j in range(nq):
                 ascale += abs(gz[j] * acc[j])
@@ -2363,14 +2368,52 @@ def _sg_resolve(tb, r, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _sg_impact(tb, r, code, imask, q, qd, exact, ws, wm, wi, stats, i):
+def _sg_impact_rows(tb, r, nq, nc, q, qd, exact, mu_eff, im, tgt, v0y, v0z, wm, wi, pi_row):
+    """Rows and right-hand sides of the impact system for the impact modes ``im``."""
+    g_rows = wm[WM_G]
+    h_rows = wm[WM_H]
+    nrow = 0
+    for c in range(nc):
+        mi = im[c]
+        if mi == 0 or mi == 5:
+            continue
+        if mi == 1:
+            _sg_point(tb, r, c, q, qd, exact, g_rows[nrow], g_rows[nrow + 1])
+            for j in range(nq):
+                h_rows[nrow, j] = g_rows[nrow, j]
+                h_rows[nrow + 1, j] = g_rows[nrow + 1, j]
+            pi_row[nrow] = -v0y[c]
+            pi_row[nrow + 1] = tgt[c] - v0z[c]
+            wi[WI_ROWC, nrow] = c
+            wi[WI_ROWC, nrow + 1] = c
+            nrow += 2
+        else:
+            smu = 0.0
+            if mi == 2:
+                smu = mu_eff
+            elif mi == 3:
+                smu = -mu_eff
+            _sg_point(tb, r, c, q, qd, exact, h_rows[nrow], g_rows[nrow])
+            for j in range(nq):
+                h_rows[nrow, j] = g_rows[nrow, j] - smu * h_rows[nrow, j]
+            pi_row[nrow] = tgt[c] - v0z[c]
+            wi[WI_ROWC, nrow] = c
+            nrow += 1
+    return nrow
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_impact(tb, r, code, imask, q, qd, exact, ground, ws, wm, wi, stats, i):
     """Multi-contact impact (docs/model_sagittal.md Sec. 4). Contacts in ``imask`` touch
     down: restitution alpha on their normal velocity (plastic below v_stick), tangential
     velocity stopped if the impulse stays in the impact cone, else sliding on the cone
     opposing the pre-impact tangential velocity. Sticking contacts of ``code`` keep zero
-    velocity, slipping ones zero normal velocity with friction on the cone; an active
-    contact whose impulse would pull separates. Impulses from the Delassus system
-    (G M^-1 H^T) Pi = v_target - G Q'. Returns the configuration after the impact."""
+    velocity, slipping ones zero normal velocity with friction on the cone. Impulses
+    solve the Delassus system (G M^-1 H^T) Pi = v_target - G Q'. Complementarity for the
+    active contacts: each either takes a compressive impulse and keeps zero normal
+    velocity, or takes none and separates (normal velocity >= 0); the subsets of
+    separating contacts are tried by increasing size. Returns the configuration after.
+    """
     nq = tb.si[r, SI_NQ]
     nc = tb.si[r, SI_C]
     cor = tb.sf[r, SS_COR]
@@ -2378,119 +2421,143 @@ def _sg_impact(tb, r, code, imask, q, qd, exact, ws, wm, wi, stats, i):
     mu_st = tb.sf[r, SS_MU]
     mu_eff = mu_imp if not math.isinf(mu_imp) else (mu_st if not math.isinf(mu_st) else 0.0)
     v_stick = tb.sf[r, SS_VSTICK]
-    g_rows = wm[WM_G]
     h_rows = wm[WM_H]
     im = wi[WI_MISC]  # per contact: 0 none, 1 stick, 2 slide+, 3 slide-, 4 frictionless, 5 free
-    tgt = ws[W_T4]  # per contact: target normal velocity
+    base = wi[WI_KIND]  # impact mode before the cone iteration
+    tgt = ws[W_T4]
     v0y = ws[W_EVV]
     v0z = ws[W_EVP]
     gy = ws[W_T2]
     gz = ws[W_T3]
+    pi_row = ws[W_T1]
+    qd_try = ws[W_QDS]
+    # snap the body so that the first touching contact is exactly on the ground
+    for c in range(nc):
+        if (imask >> c) & 1:
+            _, pz, _, _, _, _ = _sg_point(tb, r, c, q, qd, exact, gy, gz)
+            q[1] -= pz - ground
+            break
     ke0 = _sg_kinetic(tb, r, qd)
+    n_active = 0
+    active_list = wi[WI_CON]
+    vscale = 1e-300
     for c in range(nc):
         m = _sg_cmode(code, c)
         _, _, vy, vz, _, _ = _sg_point(tb, r, c, q, qd, exact, gy, gz)
         v0y[c] = vy
         v0z[c] = vz
-        im[c] = 0
+        vscale = max(vscale, abs(vz))
+        base[c] = 0
         tgt[c] = 0.0
         if (imask >> c) & 1:
             plastic = vz >= 0.0 or cor * abs(vz) < v_stick
             tgt[c] = 0.0 if plastic else -cor * vz
-            im[c] = 4 if mu_imp == 0.0 else 1
+            base[c] = 4 if mu_imp == 0.0 else 1
             stats[i, S_IMPACTS] += 1.0
             k = tb.cgi[r, c, 0]
             if k >= 0:
                 stats[i, S_MOD_IMPACTS + k] += 1.0
-        elif m == CM_STICK:
-            im[c] = 1
-        elif m == CM_SLIP_P:
-            im[c] = 2
-        elif m == CM_SLIP_N:
-            im[c] = 3
-    pi_row = ws[W_T1]
+        elif m != CM_OFF:
+            base[c] = 1 if m == CM_STICK else (2 if m == CM_SLIP_P else 3)
+            active_list[n_active] = c
+            n_active += 1
+    n_sub = 1 << n_active
+    found = False
     nrow = 0
-    for _ in range(12):
-        # rows of the current impact modes
-        nrow = 0
-        for c in range(nc):
-            mi = im[c]
-            if mi == 0 or mi == 5:
+    for size in range(n_active + 1):
+        for sub in range(n_sub):
+            pop = 0
+            for k in range(n_active):
+                pop += (sub >> k) & 1
+            if pop != size:
                 continue
-            if mi == 1:
-                _sg_point(tb, r, c, q, qd, exact, g_rows[nrow], g_rows[nrow + 1])
-                for j in range(nq):
-                    h_rows[nrow, j] = g_rows[nrow, j]
-                    h_rows[nrow + 1, j] = g_rows[nrow + 1, j]
-                pi_row[nrow] = -v0y[c]
-                pi_row[nrow + 1] = tgt[c] - v0z[c]
-                wi[WI_ROWC, nrow] = c
-                wi[WI_ROWD, nrow] = 0
-                wi[WI_ROWC, nrow + 1] = c
-                wi[WI_ROWD, nrow + 1] = 1
-                nrow += 2
-            else:
-                smu = 0.0
-                if mi == 2:
-                    smu = mu_eff
-                elif mi == 3:
-                    smu = -mu_eff
-                _sg_point(tb, r, c, q, qd, exact, h_rows[nrow], g_rows[nrow])
-                for j in range(nq):
-                    h_rows[nrow, j] = g_rows[nrow, j] - smu * h_rows[nrow, j]
-                pi_row[nrow] = tgt[c] - v0z[c]
-                wi[WI_ROWC, nrow] = c
-                wi[WI_ROWD, nrow] = 1
-                nrow += 1
-        if nrow == 0:
-            break
-        if not _sg_factor(tb, r, nq, nrow, wm, wi):
-            return -1
-        _sg_lu_solve(wm[WM_D], nrow, wi[WI_PIV], pi_row)
-        changed = False
-        a = 0
-        while a < nrow:
-            c = wi[WI_ROWC, a]
-            mi = im[c]
-            touching = (imask >> c) & 1
-            if mi == 1:
-                py = pi_row[a]
-                pz = pi_row[a + 1]
-                a += 2
-                if pz < 0.0 and not touching:
-                    im[c] = 5
-                    changed = True
+            for c in range(nc):
+                im[c] = base[c]
+            for k in range(n_active):
+                if (sub >> k) & 1:
+                    im[active_list[k]] = 5
+            ok = True
+            for _ in range(10):
+                nrow = _sg_impact_rows(
+                    tb, r, nq, nc, q, qd, exact, mu_eff, im, tgt, v0y, v0z, wm, wi, pi_row
+                )
+                if nrow == 0:
                     break
-                if not (pz >= 0.0 and (math.isinf(mu_imp) or abs(py) <= mu_imp * pz)):
-                    if touching:
-                        if v0y[c] != 0.0:
-                            sg = 1.0 if v0y[c] > 0.0 else -1.0
+                if not _sg_factor(tb, r, nq, nrow, wm, wi):
+                    ok = False
+                    break
+                _sg_lu_solve(wm[WM_D], nrow, wi[WI_PIV], pi_row)
+                changed = False
+                ok = True
+                a = 0
+                while a < nrow:
+                    c = wi[WI_ROWC, a]
+                    mi = im[c]
+                    touching = (imask >> c) & 1
+                    if mi == 1:
+                        py = pi_row[a]
+                        pz = pi_row[a + 1]
+                        a += 2
+                    else:
+                        py = 0.0
+                        pz = pi_row[a]
+                        a += 1
+                    if pz < -1e-12 * abs(pz) - 1e-300 and not touching:
+                        ok = False  # this active contact would pull: another subset
+                        break
+                    if mi == 1 and not (
+                        pz >= 0.0 and (math.isinf(mu_imp) or abs(py) <= mu_imp * pz)
+                    ):
+                        if touching:
+                            if v0y[c] != 0.0:
+                                sg = 1.0 if v0y[c] > 0.0 else -1.0
+                            else:
+                                sg = -1.0 if py > 0.0 else 1.0
                         else:
                             sg = -1.0 if py > 0.0 else 1.0
-                    else:
-                        sg = -1.0 if py > 0.0 else 1.0
-                    # sliding with velocity sign sg: friction impulse -sg mu Pi_z
-                    im[c] = 2 if sg > 0.0 else 3
-                    if mu_eff == 0.0:
-                        im[c] = 4
-                    changed = True
-                    break
-            else:
-                pz = pi_row[a]
-                a += 1
-                if pz < 0.0:
-                    if touching:
-                        if mi != 4:
-                            im[c] = 4
-                            stats[i, S_CONE_FAIL] += 1.0
-                            changed = True
-                            break
-                    else:
-                        im[c] = 5
+                        im[c] = 4 if mu_eff == 0.0 else (2 if sg > 0.0 else 3)
                         changed = True
                         break
-        if not changed:
+                    if mi != 1 and pz < 0.0 and touching and mi != 4:
+                        im[c] = 4  # sliding impulse would pull: frictionless (counted)
+                        changed = True
+                        break
+                if not ok or not changed:
+                    break
+            if not ok:
+                continue
+            # separating contacts must not approach the ground after the impulse
+            for j in range(nq):
+                qd_try[j] = qd[j]
+            if nrow > 0:
+                _sg_apply_impulse(tb, r, nq, nrow, h_rows, pi_row, qd_try)
+            for k in range(n_active):
+                if (sub >> k) & 1:
+                    _, _, _, vz, _, _ = _sg_point(tb, r, active_list[k], q, qd_try, exact, gy, gz)
+                    if vz < -1e-9 * vscale:
+                        ok = False
+            if ok:
+                found = True
+                break
+        if found:
             break
+    if not found:
+        # no complementary solution: frictionless impacts, every active contact kept
+        stats[i, S_CONE_FAIL] += 1.0
+        for c in range(nc):
+            im[c] = base[c]
+            if im[c] == 1 and (imask >> c) & 1:
+                im[c] = 4
+        nrow = _sg_impact_rows(tb, r, nq, nc, q, qd, exact, mu_eff, im, tgt, v0y, v0z, wm, wi, pi_row)
+        if nrow > 0:
+            if not _sg_factor(tb, r, nq, nrow, wm, wi):
+                return -1
+            _sg_lu_solve(wm[WM_D], nrow, wi[WI_PIV], pi_row)
+    for c in range(nc):
+        if im[c] == 4 and (imask >> c) & 1 and mu_eff != 0.0:
+            stats[i, S_CONE_FAIL] += 1.0
+    for j in range(nq):
+        qd_try[j] = qd[j]
     if nrow > 0:
         _sg_apply_impulse(tb, r, nq, nrow, h_rows, pi_row, qd)
     ke1 = _sg_kinetic(tb, r, qd)
@@ -2506,10 +2573,10 @@ def _sg_impact(tb, r, code, imask, q, qd, exact, ws, wm, wi, stats, i):
                 new = _sg_with(new, c, CM_OFF)
                 continue
             _, _, vy, vz, _, _ = _sg_point(tb, r, c, q, qd, exact, gy, gz)
-            vscale = 1e-300
+            vs = 1e-300
             for j in range(nq):
-                vscale += abs(gy[j] * qd[j])
-            if mi == 1 or abs(vy) <= 1e-12 * vscale:
+                vs += abs(gy[j] * qd[j])
+            if mi == 1 or abs(vy) <= 1e-12 * vs:
                 new = _sg_with(new, c, CM_STICK)
             else:
                 new = _sg_with(new, c, CM_SLIP_P if vy > 0.0 else CM_SLIP_N)
@@ -2776,8 +2843,13 @@ def _sg_functional_coefs(tb, r, s, dd, nt, row, const, ws, wc, out):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _sg_event_coefs(tb, r, s, dd, nt, nfn, ws, we, wc):
-    """Event coefficients with F(0) and F'(0) made exactly the directly computed values."""
+def _sg_event_coefs(tb, r, s, dd, nt, nfn, ws, we, wc, wi):
+    """Event coefficients with F(0) and F'(0) made exactly the directly computed values.
+
+    A contact gap within 1e-9 of the standing height of zero, or a slip velocity within
+    1e-12 of its terms' scale, starts at exactly 0 (the symmetric kernel's "c0 = -A" rule):
+    the root search then decides by the derivatives, so round-off left by a rebound, a
+    lift-off or a slip start cannot fire a spurious event."""
     z0 = ws[W_Z0]
     zd0 = ws[W_ZD0]
     for k in range(nfn):
@@ -2786,9 +2858,16 @@ def _sg_event_coefs(tb, r, s, dd, nt, nfn, ws, we, wc):
         _, _, c2 = _sg_functional_coefs(tb, r, s, dd, nt, row, const, ws, wc, wc[1 + k])
         direct0 = const
         direct1 = 0.0
+        mag = 0.0
         for d in range(dd):
             direct0 += row[d] * z0[d]
             direct1 += row[d] * zd0[d]
+            mag += abs(row[d] * z0[d])
+        kind = wi[WI_KIND, k]
+        if kind == SE_TOUCH and abs(direct0) <= 1e-9 * tb.sf[r, SS_HREF]:
+            direct0 = 0.0
+        elif kind == SE_SLIPSTOP and abs(direct0) <= 1e-12 * mag:
+            direct0 = 0.0
         val0 = 0.0
         der0 = 0.0
         for j in range(nt):
@@ -3176,15 +3255,13 @@ def _sg_apply_event(tb, x, ix, i, kind, c, vcmd, exact, ws, wm, wi, stats):
             if pz - ground <= gtol and vz < 0.0:
                 imask |= 1 << cc
         before = stats[i, S_IMPACTS]
-        new = _sg_impact(tb, r, code, imask, q, qd, exact, ws, wm, wi, stats, i)
+        new = _sg_impact(tb, r, code, imask, q, qd, exact, ground, ws, wm, wi, stats, i)
         if new < 0:
             return ERR_CONSISTENCY
         x[i, XS_CYC_IMPACTS] += stats[i, S_IMPACTS] - before
         ix[i, IS_CODE] = new
-        return _sg_settle(
-            tb, r, x, ix, i, new, _sg_active_mask(tb, r, new) | imask, vcmd, exact, ws, wm, wi,
-            stats, SE_NONE, -1,
-        )
+        tmask = _sg_active_mask(tb, r, new) | _sg_active_mask(tb, r, code) | imask
+        return _sg_settle(tb, r, x, ix, i, new, tmask, vcmd, exact, ws, wm, wi, stats, SE_NONE, -1)
     if kind == SE_SLIPSTOP:
         code = _sg_with(code, c, CM_STICK)
         ix[i, IS_CODE] = code
@@ -3266,7 +3343,7 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                 return SG_NEED_CONFIG
             rr, dd, nt = _sg_piece_setup(tb, r, s, q, qd, vcmd, ws, wc)
             _sg_event_functionals(tb, r, s, rr, dd, nfn, mu, ground, vcmd, ws, we, wi)
-            _sg_event_coefs(tb, r, s, dd, nt, nfn, ws, we, wc)
+            _sg_event_coefs(tb, r, s, dd, nt, nfn, ws, we, wc, wi)
             for k in range(nfn):
                 root, n_eval = _first_root(
                     we[k, WE_C0],
