@@ -9,6 +9,14 @@
 * ``run`` (the region-3 analogue, "uniform"): not at rest, an impact in every closed
   cycle and per-cycle apex heights with coefficient of variation below 0.25.
 * ``irregular`` (region 2): anything else.
+* ``walk`` (leg-module robots, paper Sec. 6.2: "1-2 legs on ground at all times"): feet
+  leave the ground, but at every instant some foot is on it and the robot is never
+  airborne (``S_FOOTUP_T > 0``, ``S_NOFOOT_T == 0``, ``S_AIRBORNE == 0``).
+* ``tumble``: the robot tumbled during (or before) the window (``S_TUMBLED``).
+
+Codes 0-3 keep their meaning from the symmetric model; ``walk`` and ``tumble`` are
+appended (the symmetric kernel never produces them: its sagittal columns stay 0).
+Precedence: tumble, then stand, hop, walk, run, irregular.
 """
 
 from __future__ import annotations
@@ -17,8 +25,8 @@ import numpy as np
 
 from milligym.physics import kernels as K
 
-GAITS = ("stand", "hop", "run", "irregular")
-STAND, HOP, RUN, IRREGULAR = range(4)
+GAITS = ("stand", "hop", "run", "irregular", "walk", "tumble")
+STAND, HOP, RUN, IRREGULAR, WALK, TUMBLE = range(6)
 APEX_CV_MAX = 0.25
 
 
@@ -37,10 +45,13 @@ def classify(stats: np.ndarray) -> np.ndarray:
         var_apex = np.maximum(s[:, K.S_APEX_SQ] / cycles - mean_apex**2, 0.0)
         cv = np.sqrt(var_apex) / np.abs(mean_apex)
     uniform = (cycles > 0) & (s[:, K.S_CYC_IMPACT] == cycles) & (cv < APEX_CV_MAX)
+    walk = ~airborne & (s[:, K.S_FOOTUP_T] > 0.0) & (s[:, K.S_NOFOOT_T] == 0.0)
     code = np.full(s.shape[0], IRREGULAR, dtype=np.int64)
     code[uniform] = RUN
+    code[walk] = WALK
     code[hop] = HOP
-    code[~airborne] = STAND
+    code[~airborne & ~walk] = STAND
+    code[s[:, K.S_TUMBLED] > 0.0] = TUMBLE
     return code
 
 

@@ -1820,8 +1820,8 @@ RO_FOOT, RO_FLANGE, RO_CORNER = 0, 1, 2
 
 # robot scalars sf (R, SG_NSF)
 SS_M, SS_J, SS_G, SS_VSTICK, SS_CAP, SS_RESTCOEF = 0, 1, 2, 3, 4, 5
-SS_COR, SS_MU, SS_MUIMP, SS_HREF, SS_TUMBLE = 6, 7, 8, 9, 10
-SG_NSF = 11
+SS_COR, SS_MU, SS_MUIMP, SS_HREF, SS_TUMBLE, SS_LSCALE = 6, 7, 8, 9, 10, 11
+SG_NSF = 12
 # robot ints si (R, SG_NSI)
 SI_NQ, SI_K, SI_C, SI_LOCKED, SI_LITERAL = 0, 1, 2, 3, 4
 SG_NSI = 5
@@ -1895,8 +1895,8 @@ SG_NWM = 4
 # event rows we (SG_NFN, SG_W): functional over z in [0, D), c0/c1/c2 in the last columns
 WE_C0, WE_C1, WE_C2 = SG_W - 3, SG_W - 2, SG_W - 1
 # ints wi (SG_NWI, SG_W): event kinds, event contacts, pivots, row contacts, row dirs, misc
-WI_KIND, WI_CON, WI_PIV, WI_ROWC, WI_ROWD, WI_MISC = 0, 1, 2, 3, 4, 5
-SG_NWI = 6
+WI_KIND, WI_CON, WI_PIV, WI_ROWC, WI_ROWD, WI_MISC, WI_SUGG = 0, 1, 2, 3, 4, 5, 6
+SG_NWI = 7
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -2200,21 +2200,27 @@ def _sg_neg(f0, f1, s0, s1):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _sg_check(tb, r, code, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_c):
+def _sg_check(tb, r, code, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_mask):
     """Is configuration ``code`` consistent at the state? 0 if yes, else 1 + 4 c + m: the
-    first contact c that violates it and the mode m it should take instead.
+    first contact c that violates it and the mode m it should take instead; every
+    violating contact's suggested mode is in wi[WI_SUGG] (-1 for the others).
 
     Stick: F_z >= 0 and |F_y| <= mu F_z, foot at rest tangentially; slip s: F_z >= 0 and,
     starting from rest, accelerating in direction s; off (a touching contact at rest
     normally): its normal acceleration >= 0. Values that are zero by construction are
     decided by their rates (_goes_negative). The event that just fired forbids the mode it
-    ends (a lift-off or cone event found by the root search counts as the violation).
+    ends for every contact in ``ev_mask`` (the contacts whose event of that kind fired at
+    this instant: a lift-off or cone event found by the root search is the violation).
     """
     nq = tb.si[r, SI_NQ]
     nc = tb.si[r, SI_C]
     nrow = _sg_dynamics(tb, r, code, q, qd, vcmd, exact, mu, ws, wm, wi, True)
     if nrow < 0:
         return -1
+    sugg = wi[WI_SUGG]
+    first = 0
+    for c in range(nc):
+        sugg[c] = -1
     lam = ws[W_LAM]
     lamd = ws[W_LAMD]
     acc = ws[W_ACC]
@@ -2242,38 +2248,57 @@ def _sg_check(tb, r, code, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_
             az += gz[j] * acc[j]
             ayd += gy[j] * accd[j]
             azd += gz[j] * accd[j]
-        at_rest_t = abs(vy) <= 1e-9 * vscale or (ev_kind == SE_SLIPSTOP and ev_c == c)
+        in_ev = (ev_mask >> c) & 1 == 1
+        at_rest_t = abs(vy) <= 1e-9 * vscale or (ev_kind == SE_SLIPSTOP and in_ev)
         if m == CM_STICK:
             fy = lam[row]
             fz = lam[row + 1]
             fyd = lamd[row]
             fzd = lamd[row + 1]
             row += 2
-            forced = ev_c == c and m0 == CM_STICK
+            forced = in_ev and m0 == CM_STICK
             if forced and ev_kind == SE_LIFT:
-                return 1 + 4 * c + CM_OFF
+                sugg[c] = CM_OFF
+                first = 1 + 4 * c + sugg[c] if first == 0 else first
+                continue
             if forced and ev_kind == SE_CONE_POS:
-                return 1 + 4 * c + CM_SLIP_N
+                sugg[c] = CM_SLIP_N
+                first = 1 + 4 * c + sugg[c] if first == 0 else first
+                continue
             if forced and ev_kind == SE_CONE_NEG:
-                return 1 + 4 * c + CM_SLIP_P
+                sugg[c] = CM_SLIP_P
+                first = 1 + 4 * c + sugg[c] if first == 0 else first
+                continue
             if not at_rest_t:
-                return 1 + 4 * c + (CM_SLIP_P if vy > 0.0 else CM_SLIP_N)
+                sugg[c] = (CM_SLIP_P if vy > 0.0 else CM_SLIP_N)
+                first = 1 + 4 * c + sugg[c] if first == 0 else first
+                continue
             if _sg_neg(fz, fzd, fscale, dscale + 1e-300):
-                return 1 + 4 * c + CM_OFF
+                sugg[c] = CM_OFF
+                first = 1 + 4 * c + sugg[c] if first == 0 else first
+                continue
             if not math.isinf(mu):
                 if _sg_neg(mu * fz - fy, mu * fzd - fyd, (1.0 + mu) * fscale, dscale + 1e-300):
-                    return 1 + 4 * c + CM_SLIP_N
+                    sugg[c] = CM_SLIP_N
+                    first = 1 + 4 * c + sugg[c] if first == 0 else first
+                    continue
                 if _sg_neg(mu * fz + fy, mu * fzd + fyd, (1.0 + mu) * fscale, dscale + 1e-300):
-                    return 1 + 4 * c + CM_SLIP_P
+                    sugg[c] = CM_SLIP_P
+                    first = 1 + 4 * c + sugg[c] if first == 0 else first
+                    continue
         elif m != CM_OFF:
             s = 1.0 if m == CM_SLIP_P else -1.0
             fz = lam[row]
             fzd = lamd[row]
             row += 1
-            if ev_kind == SE_LIFT and ev_c == c and m0 == m:
-                return 1 + 4 * c + CM_OFF
+            if ev_kind == SE_LIFT and in_ev and m0 == m:
+                sugg[c] = CM_OFF
+                first = 1 + 4 * c + sugg[c] if first == 0 else first
+                continue
             if _sg_neg(fz, fzd, fscale, dscale + 1e-300):
-                return 1 + 4 * c + CM_OFF
+                sugg[c] = CM_OFF
+                first = 1 + 4 * c + sugg[c] if first == 0 else first
+                continue
             if at_rest_t:
                 # slip from rest: the contact must accelerate in the slip direction; the
                 # acceleration is zero up to the cone residual at a stick -> slip switch,
@@ -2282,13 +2307,17 @@ def _sg_check(tb, r, code, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_
                 for j in range(nq):
                     ascale += abs(gy[j] * acc[j])
                 if _sg_neg(s * ay, s * ayd, 1e5 * ascale + 1e-300, abs(ayd) + 1e-300):
-                    return 1 + 4 * c + (CM_SLIP_N if s > 0.0 else CM_SLIP_P)
+                    sugg[c] = (CM_SLIP_N if s > 0.0 else CM_SLIP_P)
+                    first = 1 + 4 * c + sugg[c] if first == 0 else first
+                    continue
             elif s * vy < 0.0:
-                return 1 + 4 * c + (CM_SLIP_P if vy > 0.0 else CM_SLIP_N)
+                sugg[c] = (CM_SLIP_P if vy > 0.0 else CM_SLIP_N)
+                first = 1 + 4 * c + sugg[c] if first == 0 else first
+                continue
         elif (tmask >> c) & 1:
             if vz > 1e-9 * vscale:
                 continue  # separating
-            if ev_kind == SE_LIFT and ev_c == c:
+            if ev_kind == SE_LIFT and in_ev:
                 # the root search found its normal force reaching zero: the contact leaves
                 # (its free normal acceleration is zero up to the search's residual, which
                 # must not decide; model.md 7)
@@ -2298,21 +2327,48 @@ def _sg_check(tb, r, code, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_
                 ascale += abs(gz[j] * acc[j])
             if _sg_neg(az, azd, ascale + 1e-300, abs(azd) + 1e-300):
                 if at_rest_t:
-                    return 1 + 4 * c + CM_STICK
-                return 1 + 4 * c + (CM_SLIP_P if vy > 0.0 else CM_SLIP_N)
-    return 0
+                    sugg[c] = CM_STICK
+                    first = 1 + 4 * c + sugg[c] if first == 0 else first
+                    continue
+                sugg[c] = (CM_SLIP_P if vy > 0.0 else CM_SLIP_N)
+                first = 1 + 4 * c + sugg[c] if first == 0 else first
+                continue
+    return first
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _sg_resolve(tb, r, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_c):
+def _sg_resolve(tb, r, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_mask):
     """The consistent configuration at an instant (contact complementarity): greedy repair
     of the first violation, then, if that cycles, every assignment of the touching
     contacts by increasing distance from ``code0``. Returns (code, status)."""
-    code = code0
+    nc = tb.si[r, SI_C]
     seen = wi[WI_MISC]
+    # all violating contacts repaired at once first: contacts that are alike (symmetric
+    # modules) then change together, so a symmetric robot keeps its symmetry
+    code = code0
+    n_seen = 0
+    for _ in range(8):
+        res = _sg_check(tb, r, code, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_mask)
+        if res == 0:
+            return code, OK
+        if res < 0:
+            break
+        for c in range(nc):
+            m = wi[WI_SUGG, c]
+            if m >= 0:
+                code = _sg_with(code, c, m)
+        repeated = code == code0
+        for k in range(n_seen):
+            if seen[k] == code:
+                repeated = True
+        if repeated:
+            break
+        seen[n_seen] = code
+        n_seen += 1
+    code = code0
     n_seen = 0
     for _ in range(16):
-        res = _sg_check(tb, r, code, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_c)
+        res = _sg_check(tb, r, code, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_mask)
         if res == 0:
             return code, OK
         if res < 0:
@@ -2332,7 +2388,6 @@ def _sg_resolve(tb, r, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind
             seen[n_seen] = code
             n_seen += 1
     # exhaustive search over the touching contacts
-    nc = tb.si[r, SI_C]
     members = wi[WI_MISC]
     nmem = 0
     for c in range(nc):
@@ -2360,7 +2415,7 @@ def _sg_resolve(tb, r, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind
             if changes != dist:
                 continue
             if (
-                _sg_check(tb, r, cand, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_c)
+                _sg_check(tb, r, cand, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_mask)
                 == 0
             ):
                 return cand, OK
@@ -2864,7 +2919,7 @@ def _sg_event_coefs(tb, r, s, dd, nt, nfn, ws, we, wc, wi):
             direct1 += row[d] * zd0[d]
             mag += abs(row[d] * z0[d])
         kind = wi[WI_KIND, k]
-        if kind == SE_TOUCH and abs(direct0) <= 1e-9 * tb.sf[r, SS_HREF]:
+        if kind == SE_TOUCH and abs(direct0) <= 1e-9 * tb.sf[r, SS_LSCALE]:
             direct0 = 0.0
         elif kind == SE_SLIPSTOP and abs(direct0) <= 1e-12 * mag:
             direct0 = 0.0
@@ -3080,6 +3135,113 @@ def _sg_flight_extrema(tb, r, s, rr, dd, nt, nq, ground, z0_com, vz0, length, ws
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_exp_value(c0, c1, c2, coef, k, lam_row, wt_row, nt, t):
+    """c0 + c1 t + c2 t^2 + sum_j w_j Re(coef[k, j] e^{lambda_j t})."""
+    val = c0 + (c1 + c2 * t) * t
+    for j in range(nt):
+        lam = lam_row[j]
+        ex = math.exp(lam.real * t)
+        val += wt_row[j] * (coef[k, j] * complex(ex * math.cos(lam.imag * t), ex * math.sin(lam.imag * t))).real
+    return val
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_sup(tb, r, s, dd, nt, row, const, sign, length, best, ws, wc):
+    """Largest value of sign * (const + row . z(t)) on (0, length), or ``best`` if it
+    cannot exceed it: an envelope bound first, then every local maximum from the roots
+    of the derivative (rigorous first-root searches, alternating rising and falling)."""
+    k0 = 1 + SG_NFN
+    coef = wc[k0 : k0 + 2]
+    c0, c1, c2 = _sg_functional_coefs(tb, r, s, dd, nt, row, const, ws, wc, wc[k0])
+    lam_row = tb.clam[r, s]
+    wt_row = tb.cwt[r, s]
+    c0 *= sign
+    c1 *= sign
+    c2 *= sign
+    env = 0.0
+    for j in range(nt):
+        wc[k0, j] *= sign
+        growth = math.exp(lam_row[j].real * length) if lam_row[j].real > 0.0 else 1.0
+        env += wt_row[j] * abs(wc[k0, j]) * growth
+    pmax = max(c0, c0 + (c1 + c2 * length) * length)
+    if c2 < 0.0:
+        tv = -c1 / (2.0 * c2)
+        if 0.0 < tv < length:
+            pmax = max(pmax, c0 + (c1 + c2 * tv) * tv)
+    if pmax + env <= best:
+        return best
+    # derivative coefficients (row k0 + 1): G' = c1 + 2 c2 t + sum w Re(C lambda e^{lambda t})
+    for j in range(nt):
+        wc[k0 + 1, j] = wc[k0, j] * lam_row[j]
+    d0 = c1
+    for j in range(nt):
+        d0 += wt_row[j] * wc[k0 + 1, j].real
+    t = 0.0
+    rising = d0 > 0.0
+    for _ in range(32):
+        sg = 1.0 if rising else -1.0
+        if not rising:
+            for j in range(nt):
+                wc[k0 + 1, j] = -wc[k0 + 1, j]
+        root, _n = _first_root(
+            sg * c1, sg * 2.0 * c2, 0.0, coef, 1, lam_row, wt_row, nt, length, ws[W_MAG],
+            ws[W_ABSL], t,
+        )
+        if not rising:
+            for j in range(nt):
+                wc[k0 + 1, j] = -wc[k0 + 1, j]
+        if root < 0.0:
+            break
+        if rising:
+            val = _sg_exp_value(c0, c1, c2, coef, 0, lam_row, wt_row, nt, root)
+            if val > best:
+                best = val
+        t = root + 1e-12 * length + 1e-18
+        if t >= length:
+            break
+        rising = not rising
+    return best
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_piece_extrema(tb, r, s, code, rr, dd, nt, nq, ground, length, ws, wc, x, i, stats):
+    """CoM highest and lowest point and every airborne foot's highest point inside a
+    non-flight piece (flight pieces: _sg_flight_extrema)."""
+    wrow = ws[W_T4]
+    frow = ws[W_T3]
+    rho = ws[W_RHO]
+    for j in range(nq):
+        wrow[j] = 0.0
+    wrow[1] = 1.0
+    const = _sg_coord_functional(tb, r, s, rr, dd, nq, wrow, rho, False, frow)
+    const -= tb.sf[r, SS_HREF] + ground
+    best = max(stats[i, S_COM_MAX], x[i, XS_CYC_APEX])
+    top = _sg_sup(tb, r, s, dd, nt, frow, const, 1.0, length, best, ws, wc)
+    if top > best:
+        if top > stats[i, S_COM_MAX]:
+            stats[i, S_COM_MAX] = top
+        if top > x[i, XS_CYC_APEX]:
+            x[i, XS_CYC_APEX] = top
+    low = -_sg_sup(tb, r, s, dd, nt, frow, const, -1.0, length, -stats[i, S_COM_MIN], ws, wc)
+    if low < stats[i, S_COM_MIN]:
+        stats[i, S_COM_MIN] = low
+    for c in range(tb.si[r, SI_C]):
+        if tb.cgi[r, c, 1] != RO_FOOT or _sg_cmode(code, c) != CM_OFF:
+            continue
+        for j in range(nq):
+            wrow[j] = tb.cg[r, c, CG_GZ + j]
+        const = _sg_coord_functional(tb, r, s, rr, dd, nq, wrow, rho, False, frow)
+        const += tb.cg[r, c, CG_AZ] - ground
+        best = max(stats[i, S_FOOT_MAX], x[i, XS_CYC_FOOT])
+        top = _sg_sup(tb, r, s, dd, nt, frow, const, 1.0, length, best, ws, wc)
+        if top > best:
+            if top > stats[i, S_FOOT_MAX]:
+                stats[i, S_FOOT_MAX] = top
+            if top > x[i, XS_CYC_FOOT]:
+                x[i, XS_CYC_FOOT] = top
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _sg_record(tb, r, code, q, qd, exact, t, vcmd, rec, stats, i, ws):
     k = int(stats[i, S_REC])
     if k >= rec.shape[0]:
@@ -3184,7 +3346,7 @@ def _sg_event_values(tb, r, code, sv, vcmd, exact, mu, ground, nfn, ws, wm, wi, 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _sg_event_scale(tb, r, kind):
     if kind == SE_TOUCH:
-        return tb.sf[r, SS_HREF]
+        return tb.sf[r, SS_LSCALE]
     if kind == SE_SLIPSTOP:
         return 1e-3
     if kind == SE_TUMBLE:
@@ -3212,13 +3374,13 @@ def _sg_active_mask(tb, r, code):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _sg_settle(tb, r, x, ix, i, code_old, tmask, vcmd, exact, ws, wm, wi, stats, ev_kind, ev_c):
+def _sg_settle(tb, r, x, ix, i, code_old, tmask, vcmd, exact, ws, wm, wi, stats, ev_kind, ev_mask):
     """Resolve the configuration at an instant and enter it (velocity projection)."""
     nq = tb.si[r, SI_NQ]
     q = x[i, XS_Q : XS_Q + nq]
     qd = x[i, XS_QD : XS_QD + nq]
     mu = tb.sf[r, SS_MU]
-    new, st = _sg_resolve(tb, r, code_old, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_c)
+    new, st = _sg_resolve(tb, r, code_old, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_mask)
     if st != OK:
         return st
     for c in range(tb.si[r, SI_C]):
@@ -3234,7 +3396,7 @@ def _sg_settle(tb, r, x, ix, i, code_old, tmask, vcmd, exact, ws, wm, wi, stats,
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _sg_apply_event(tb, x, ix, i, kind, c, vcmd, exact, ws, wm, wi, stats):
+def _sg_apply_event(tb, x, ix, i, kind, c, ev_mask, vcmd, exact, ws, wm, wi, stats):
     """Apply an event at the current instant; returns a status (or _SG_TUMBLE)."""
     r = ix[i, IS_ROBOT]
     nq = tb.si[r, SI_NQ]
@@ -3246,13 +3408,16 @@ def _sg_apply_event(tb, x, ix, i, kind, c, vcmd, exact, ws, wm, wi, stats):
     if kind == SE_TUMBLE or (kind == SE_TOUCH and tb.cgi[r, c, 1] == RO_CORNER):
         return _SG_TUMBLE
     if kind == SE_TOUCH:
+        # every contact that touches at this instant (its touchdown function is zero to
+        # the root search's tolerance, or its gap below 1e-9 of the standing height) and
+        # approaches takes part in one simultaneous impact
         imask = 1 << c
-        gtol = 1e-12 * tb.sf[r, SS_HREF]
+        gtol = 1e-9 * tb.sf[r, SS_LSCALE]
         for cc in range(tb.si[r, SI_C]):
             if cc == c or _sg_cmode(code, cc) != CM_OFF or tb.cgi[r, cc, 1] == RO_CORNER:
                 continue
             _, pz, _, vz, _, _ = _sg_point(tb, r, cc, q, qd, exact, ws[W_T2], ws[W_T3])
-            if pz - ground <= gtol and vz < 0.0:
+            if (pz - ground <= gtol or (ev_mask >> cc) & 1) and vz < 0.0:
                 imask |= 1 << cc
         before = stats[i, S_IMPACTS]
         new = _sg_impact(tb, r, code, imask, q, qd, exact, ground, ws, wm, wi, stats, i)
@@ -3261,15 +3426,17 @@ def _sg_apply_event(tb, x, ix, i, kind, c, vcmd, exact, ws, wm, wi, stats):
         x[i, XS_CYC_IMPACTS] += stats[i, S_IMPACTS] - before
         ix[i, IS_CODE] = new
         tmask = _sg_active_mask(tb, r, new) | _sg_active_mask(tb, r, code) | imask
-        return _sg_settle(tb, r, x, ix, i, new, tmask, vcmd, exact, ws, wm, wi, stats, SE_NONE, -1)
+        return _sg_settle(tb, r, x, ix, i, new, tmask, vcmd, exact, ws, wm, wi, stats, SE_NONE, 0)
     if kind == SE_SLIPSTOP:
-        code = _sg_with(code, c, CM_STICK)
+        for cc in range(tb.si[r, SI_C]):
+            if (ev_mask >> cc) & 1:
+                code = _sg_with(code, cc, CM_STICK)
         ix[i, IS_CODE] = code
         if not _sg_project(tb, r, code, q, qd, exact, mu, ws, wm, wi, stats, i):
             return ERR_CONSISTENCY
     return _sg_settle(
         tb, r, x, ix, i, code, _sg_active_mask(tb, r, code), vcmd, exact, ws, wm, wi, stats,
-        kind, c,
+        kind, ev_mask,
     )
 
 
@@ -3333,6 +3500,7 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
         t_event = horizon
         kind = SE_NONE
         ev_c = -1
+        ev_mask = 0
         t_begin = 1e-12 if same_instant >= 3 else 0.0
         z0_com = q[1]
         vz0 = qd[1]
@@ -3366,6 +3534,27 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                     t_event = root
                     kind = wi[WI_KIND, k]
                     ev_c = wi[WI_CON, k]
+            if kind != SE_NONE and kind != SE_TUMBLE:
+                # events of the same kind that reach zero at the same instant (symmetric
+                # contacts) fire together
+                ev_mask = 0
+                lam_row = tb.clam[r, s]
+                for k in range(nfn):
+                    if wi[WI_KIND, k] != kind:
+                        continue
+                    val = we[k, WE_C0] + (we[k, WE_C1] + we[k, WE_C2] * t_event) * t_event
+                    mag = abs(we[k, WE_C0]) + (abs(we[k, WE_C1]) + abs(we[k, WE_C2]) * t_event) * t_event
+                    for j in range(nt):
+                        lam = lam_row[j]
+                        ex = math.exp(lam.real * t_event)
+                        term = wc[1 + k, j] * complex(
+                            ex * math.cos(lam.imag * t_event), ex * math.sin(lam.imag * t_event)
+                        )
+                        val += tb.cwt[r, s, j] * term.real
+                        mag += tb.cwt[r, s, j] * abs(term)
+                    if abs(val) <= 1e-9 * mag:
+                        ev_mask |= 1 << wi[WI_CON, k]
+                ev_mask |= 1 << ev_c
             z = ws[W_Z]
             zd = ws[W_ZD]
             if recording:
@@ -3383,10 +3572,14 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                 _sg_flight_extrema(
                     tb, r, s, rr, dd, nt, nq, ground, z0_com, vz0, t_event, ws, wc, x, i, stats
                 )
+            if code != 0:
+                _sg_piece_extrema(
+                    tb, r, s, code, rr, dd, nt, nq, ground, t_event, ws, wc, x, i, stats
+                )
             if diag:
                 _sg_piece_energy(tb, r, s, code, rr, dd, nt, nq, mu, vcmd, t_event, ws, wc, stats, i)
                 for k in range(nq):
-                    ws[W_T4, k] = q[k]
+                    ws[W_Q0, k] = q[k]
             psi0 = x[i, XS_PH] + omega * (t_now - x[i, XS_PHT])
             _sg_piece_sensing(tb, r, s, rr, dd, nt, nq, omega, psi0, t_event, ws, wc, stats, i)
             _sg_z_at(tb, r, s, dd, nt, ws, wc, t_event, z, zd)
@@ -3394,7 +3587,7 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
             if diag:
                 work = 0.0
                 for k in range(nq):
-                    work += tb.sv[r, SV_GAIN, k] * vcmd * (q[k] - ws[W_T4, k])
+                    work += tb.sv[r, SV_GAIN, k] * vcmd * (q[k] - ws[W_Q0, k])
                 stats[i, S_W_ACT] += work
         else:
             hstep = opts[O_RK4_STEP]
@@ -3484,7 +3677,17 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                 )
             if kind != SE_NONE:
                 t_event = tau
-            else:
+            if kind != SE_NONE and kind != SE_TUMBLE:
+                ev_mask = 1 << ev_c
+                _sg_event_values(
+                    tb, r, code, s0, vcmd, exact_kin, mu, ground, nfn, ws, wm, wi, vals
+                )
+                for k in range(nfn):
+                    if wi[WI_KIND, k] == kind and abs(vals[k]) <= 1e-9 * _sg_event_scale(
+                        tb, r, kind
+                    ):
+                        ev_mask |= 1 << wi[WI_CON, k]
+            if kind == SE_NONE:
                 t_event = horizon
             for k in range(nq):
                 q[k] = s0[k]
@@ -3522,7 +3725,9 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
             stats[i, S_MAX_EVENTS_HALF] = n_events
         if n_events > max_events:
             return ERR_EVENT_CAP
-        status = _sg_apply_event(tb, x, ix, i, kind, ev_c, vcmd, exact_kin, ws, wm, wi, stats)
+        status = _sg_apply_event(
+            tb, x, ix, i, kind, ev_c, ev_mask, vcmd, exact_kin, ws, wm, wi, stats
+        )
         row = int(stats[i, S_EVLOG])
         if row < evlog.shape[0]:
             evlog[row, L_T] = x[i, XS_T]
@@ -3663,7 +3868,7 @@ def _sg_advance_lane(
             code = ix[i, IS_CODE]
             st = _sg_settle(
                 tb, r, x, ix, i, code, _sg_active_mask(tb, r, code), level, exact_kin, ws, wm,
-                wi, stats, SE_NONE, -1,
+                wi, stats, SE_NONE, 0,
             )
             if st == _SG_TUMBLE:
                 ix[i, IS_TUMBLED] = 1
@@ -3734,7 +3939,7 @@ def _sg_advance_lane(
         code = ix[i, IS_CODE]
         st = _sg_settle(
             tb, r, x, ix, i, code, _sg_active_mask(tb, r, code), new, exact_kin, ws, wm, wi,
-            stats, SE_NONE, -1,
+            stats, SE_NONE, 0,
         )
         if st == _SG_TUMBLE:
             ix[i, IS_TUMBLED] = 1

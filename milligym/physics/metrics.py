@@ -116,7 +116,7 @@ def window_metrics(
     if robots is None:
         eta = np.full(shape, np.nan)
     else:
-        group = [robots] if isinstance(robots, Robot) else list(robots)
+        group = [robots] if hasattr(robots, "mass_kg") else list(robots)
         mass = _per_row([r.mass_kg for r in group] if len(group) > 1 else group[0].mass_kg, shape)
         g = _per_row(
             [r.gravity_mps2 for r in group] if len(group) > 1 else group[0].gravity_mps2, shape

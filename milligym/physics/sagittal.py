@@ -118,7 +118,7 @@ class SagittalRobot:
         pitch_locked: hold theta = 0 (the J -> infinity limit: zero inverse inertia).
         pitch_damping_nmsprad: viscous pitch damping (N m s/rad; 0 = none, paper A3).
         tumble_angle_deg: |theta| at which the robot has tumbled (deg); ``None`` uses the
-            smaller of the geometric tipping angle and ``LINEARISATION_LIMIT_DEG``.
+            smaller of the geometric tipping angle and ``DEFAULT_TUMBLE_DEG`` (10 deg).
         surface: default contact surface.
         max_voltage_v, reference_voltage_v: drive limit and the voltage of quoted groups (V).
         plastic_speed_mps: impacts whose rebound normal speed ``alpha |v|`` is below this
@@ -276,7 +276,7 @@ class SagittalRobot:
         """Tumble threshold actually used (deg)."""
         if self.tumble_angle_deg is not None:
             return self.tumble_angle_deg
-        return min(self.tipping_angle_deg, LINEARISATION_LIMIT_DEG)
+        return min(self.tipping_angle_deg, DEFAULT_TUMBLE_DEG)
 
     @property
     def resolved_plastic_speed_mps(self) -> float:
@@ -394,9 +394,12 @@ class SagittalRobot:
         return "\n".join(lines)
 
 
-#: pitch up to which the linearised kinematics keep the event times and window metrics of
-#: the exact-R(theta) RK4 reference within 1 % (measured, docs/model_sagittal.md)
-LINEARISATION_LIMIT_DEG = 10.0
+#: pitch up to which the linearised kinematics keep the pitch and CoM trajectories of the
+#: exact-R(theta) RK4 reference within 1 % (drop tests, docs/model_sagittal.md Sec. 2)
+LINEARISATION_LIMIT_DEG = 4.0
+#: default tumble threshold (deg): where the drop-test errors of the linearised model
+#: reach ~5 % (pitch 2.5 %, CoM height 5 %); beyond it the model no longer holds
+DEFAULT_TUMBLE_DEG = 10.0
 
 
 def split_symmetric(

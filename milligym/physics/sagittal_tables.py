@@ -438,6 +438,7 @@ class SagittalTables:
         a.sf[r, K.SS_MUIMP] = surface.effective_impact_friction
         a.sf[r, K.SS_HREF] = robot.standing_height_m
         a.sf[r, K.SS_TUMBLE] = math.radians(robot.resolved_tumble_angle_deg)
+        a.sf[r, K.SS_LSCALE] = robot.body_height_m
         a.si[r, K.SI_NQ] = nq
         a.si[r, K.SI_K] = robot.n_modules
         a.si[r, K.SI_C] = n_c

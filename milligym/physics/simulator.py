@@ -25,6 +25,7 @@ from milligym.physics.batch import (
 from milligym.physics.metrics import averaging_window, cost_of_transport, window_metrics
 from milligym.physics.presets import get_robot
 from milligym.physics.robot import Robot
+from milligym.physics.sagittal import SagittalRobot
 from milligym.physics.terrain import Terrain
 
 __all__ = [
@@ -147,7 +148,7 @@ class Simulator:
 
     def __init__(
         self,
-        robot: str | Robot = "table2",
+        robot: str | Robot | SagittalRobot = "table2",
         terrain: Terrain | None = None,
         *,
         integrator: str = "exact",
@@ -202,16 +203,26 @@ class Simulator:
 
     @property
     def time_s(self) -> float:
-        return float(self._batch.x[0, K.X_T])
+        return float(self._batch.time_s()[0])
 
     @property
     def position_m(self) -> float:
         """CoM y (m)."""
-        return float(self._batch.x[0, K.X_Y])
+        return float(self._batch.com_y_m()[0])
+
+    @property
+    def pitch_rad(self) -> float:
+        """Body pitch (rad); 0 for the symmetric model."""
+        return float(self._batch.pitch_rad()[0])
+
+    @property
+    def tumbled(self) -> bool:
+        """True once a sagittal robot has tumbled (it no longer moves)."""
+        return bool(self._batch.tumbled()[0])
 
     @property
     def state(self) -> dict[str, object]:
-        return lane_state(self._batch.x, self._batch.ix, 0)
+        return self._batch.lane_state(0)
 
     def mechanical_energy_j(self) -> float:
         """Kinetic + elastic + gravitational energy (J) of the current state."""
@@ -226,6 +237,9 @@ class Simulator:
         the ground. Used for drop tests.
         """
         z = check.real_number("z_m", z_m)
+        if hasattr(self._batch, "set_flight_state"):
+            self._batch.set_flight_state(0, z_m=z, vz_mps=vz_mps, vy_mps=vy_mps, y_m=y_m)
+            return
         x = self._batch.x[0]
         n = len(self.robot.modes)
         ez = np.array([m.direction[1] for m in self.robot.modes])
@@ -251,7 +265,7 @@ class Simulator:
         dt = check.in_range("duration_s", duration_s, 0.0, MAX_DURATION_S, "s", low_open=True)
         rec = None
         if self._record_dt > 0.0:
-            rec = np.zeros((int(math.floor(dt / self._record_dt)) + 2, K.NREC))
+            rec = np.zeros((int(math.floor(dt / self._record_dt)) + 2, self._batch.record_width))
         cyc = np.zeros((int(math.ceil(dt * f)) + 2, K.NCYC))
         evlog = np.zeros((int(20000 * dt) + 2000, K.NLOG)) if self._log_events else None
         stats = self._batch.advance(
@@ -281,21 +295,9 @@ class Simulator:
 
     def trajectory(self) -> dict[str, np.ndarray]:
         """Dense samples recorded so far (needs ``record_dt_s``), one array per field."""
-        data = np.concatenate(self._samples) if self._samples else np.zeros((0, K.NREC))
-        names = (
-            "t_s",
-            "y_m",
-            "z_m",
-            "vy_mps",
-            "vz_mps",
-            "foot_y_m",
-            "foot_z_m",
-            "mode",
-            "pzt_v",
-            "drive_v",
-            "q1_m",
-            "q2_m",
-        )
+        width = self._batch.record_width
+        data = np.concatenate(self._samples) if self._samples else np.zeros((0, width))
+        names = self._batch.record_names
         return {name: data[:, k].copy() for k, name in enumerate(names)}
 
     def events(self) -> np.ndarray:
@@ -310,7 +312,7 @@ class Simulator:
 
 
 def simulate(
-    robot: str | Robot = "table2",
+    robot: str | Robot | SagittalRobot = "table2",
     frequency_hz: float = 2.0,
     voltage_v: float = 160.0,
     duration_s: float = 3.0,
