@@ -47,7 +47,7 @@ TIMER = textwrap.dedent("""
 def time_robot(name: str, repeats: int, dur: float, path: str | None = None) -> dict:
     """CPU microseconds per simulated second of preset ``name`` per drive (subprocess)."""
     env_path = [path] if path else []
-    code = "import sys; sys.path[:0] = %r\n" % env_path + TIMER
+    code = f"import sys; sys.path[:0] = {env_path!r}\n" + TIMER
     res = subprocess.run(
         [sys.executable, "-c", code, name, str(repeats), str(dur), json.dumps(DRIVES)],
         capture_output=True,
@@ -105,11 +105,15 @@ def main() -> None:
         print("symmetric biped: this tree vs baseline (ratio; bar 1.3x)")
         for f, v in DRIVES:
             key = f"{f:g}"
-            print(f"{f:6g} Hz/{v:3g} V {cost['biped'][key]:10.0f} us vs {base[key]:10.0f} us"
-                  f"  {cost['biped'][key] / base[key]:.2f}x")
+            print(
+                f"{f:6g} Hz/{v:3g} V {cost['biped'][key]:10.0f} us vs {base[key]:10.0f} us"
+                f"  {cost['biped'][key] / base[key]:.2f}x"
+            )
     built, seconds = table_cost()
-    print(f"configuration tables built in 3 x 1 s of a spread hexapod_modules: {built} "
-          f"({seconds * 1e3:.0f} ms of Python, {seconds / max(built, 1) * 1e3:.2f} ms each)")
+    print(
+        f"configuration tables built in 3 x 1 s of a spread hexapod_modules: {built} "
+        f"({seconds * 1e3:.0f} ms of Python, {seconds / max(built, 1) * 1e3:.2f} ms each)"
+    )
 
 
 if __name__ == "__main__":

@@ -35,8 +35,10 @@ def linearisation_table() -> None:
     print("   hexapod_modules, lowest point 0.3 mm above the ground, pitched theta0, legs at")
     print("   rest, no drive; trajectory errors over 20 ms (3-5 impacts), relative to the")
     print("   exact run's pitch excursion and drop height")
-    print(f"   {'theta0':>7s} {'1st touchdown dt':>17s} {'pitch traj err':>15s} "
-          f"{'CoM z traj err':>15s} {'same events':>12s}")
+    print(
+        f"   {'theta0':>7s} {'1st touchdown dt':>17s} {'pitch traj err':>15s} "
+        f"{'CoM z traj err':>15s} {'same events':>12s}"
+    )
     robot = get_robot("hexapod_modules").replace(tumble_angle_deg=60.0)
     for deg in (0.5, 1.0, 2.0, 4.0, 6.0, 8.0, 10.0, 12.0):
         out = {}
@@ -85,14 +87,18 @@ def asynchrony_table(seeds: int, window_s: float) -> None:
         jumps = (stats[:, K.S_COM_MAX] - stats[:, K.S_COM_MIN]) * 1e3
         names = [gaits.gait_name(c) for c in gaits.classify(stats)]
         spread = jumps[1:]
-        print(f"   {name:18s} identical {jumps[0]:.3f} ({names[0]});  5 % spread: mean "
-              f"{spread.mean():.3f}, min {spread.min():.3f}, max {spread.max():.3f} "
-              f"({Counter(names[1:]).most_common(1)[0][0]})")
+        print(
+            f"   {name:18s} identical {jumps[0]:.3f} ({names[0]});  5 % spread: mean "
+            f"{spread.mean():.3f}, min {spread.min():.3f}, max {spread.max():.3f} "
+            f"({Counter(names[1:]).most_common(1)[0][0]})"
+        )
 
 
 def gait_maps(seeds: int, window_s: float) -> None:
-    print("\n3. Gait maps (majority of realisations; S stand, H hop, W walk, R run, "
-          "i irregular, T tumble) and mean speed (mm/s)")
+    print(
+        "\n3. Gait maps (majority of realisations; S stand, H hop, W walk, R run, "
+        "i irregular, T tumble) and mean speed (mm/s)"
+    )
     for name in ("biped_modules", "quadruped_modules", "hexapod_modules"):
         nominal = get_robot(name)
         robots = [nominal.with_spread(s) for s in range(seeds)]

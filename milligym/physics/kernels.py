@@ -156,7 +156,8 @@ S_MOD_IMPACTS = 38  # impacts of module k's foot at 38 + k (4 columns)
 S_SENSE_RMS = 42  # RMS of module k's sensed charge kappa.q (C) at 42 + k
 S_SENSE_AMP = 46  # lock-in amplitude of it at the drive frequency (C) at 46 + k
 S_SENSE_PHASE = 50  # lock-in phase against sin(drive phase) (rad) at 50 + k
-NSTAT = 54
+S_UNRESOLVED = 54  # instants without a consistent contact configuration (kept; should stay 0)
+NSTAT = 55
 
 # recorded sample columns
 R_T, R_Y, R_Z, R_VY, R_VZ, R_FOOT_Y, R_FOOT_Z, R_MODE, R_U, R_VCMD, R_Q1, R_Q2 = range(12)
@@ -1866,6 +1867,7 @@ SG_NI = 5
 
 SG_NEED_CONFIG = 6  # status: a configuration table is missing (Python fills it, resumes)
 _SG_TUMBLE = -7  # internal: the lane tumbled during this piece
+_SG_UNRESOLVED = -8  # internal: no consistent configuration at an instant (kept, counted)
 
 # event kinds
 SE_TOUCH, SE_LIFT, SE_CONE_POS, SE_CONE_NEG, SE_SLIPSTOP, SE_TUMBLE = 0, 1, 2, 3, 4, 5
@@ -1882,10 +1884,28 @@ SG_NREC = 9 + 2 * 4
 # workspace rows ws (NWS, SG_W)
 W_Q0, W_QD0, W_Z0, W_B, W_WEQ, W_P0, W_P1, W_P2, W_Z, W_ZD = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9
 W_RHO, W_AF, W_ACC, W_LAM, W_ACCD, W_LAMD, W_T1, W_T2, W_MAG, W_ABSL = (
-    10, 11, 12, 13, 14, 15, 16, 17, 18, 19,
+    10,
+    11,
+    12,
+    13,
+    14,
+    15,
+    16,
+    17,
+    18,
+    19,
 )
 W_ZD0, W_K1, W_K2, W_K3, W_K4, W_ST, W_SN, W_S0, W_EVP, W_EVT = (
-    20, 21, 22, 23, 24, 25, 26, 27, 28, 29,
+    20,
+    21,
+    22,
+    23,
+    24,
+    25,
+    26,
+    27,
+    28,
+    29,
 )
 W_EVV, W_DRIFT, W_T3, W_QS, W_QDS, W_T4 = 30, 31, 32, 33, 34, 35
 SG_NWS = 36
@@ -2270,7 +2290,7 @@ def _sg_check(tb, r, code, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_
                 first = 1 + 4 * c + sugg[c] if first == 0 else first
                 continue
             if not at_rest_t:
-                sugg[c] = (CM_SLIP_P if vy > 0.0 else CM_SLIP_N)
+                sugg[c] = CM_SLIP_P if vy > 0.0 else CM_SLIP_N
                 first = 1 + 4 * c + sugg[c] if first == 0 else first
                 continue
             if _sg_neg(fz, fzd, fscale, dscale + 1e-300):
@@ -2307,11 +2327,11 @@ def _sg_check(tb, r, code, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_
                 for j in range(nq):
                     ascale += abs(gy[j] * acc[j])
                 if _sg_neg(s * ay, s * ayd, 1e5 * ascale + 1e-300, abs(ayd) + 1e-300):
-                    sugg[c] = (CM_SLIP_N if s > 0.0 else CM_SLIP_P)
+                    sugg[c] = CM_SLIP_N if s > 0.0 else CM_SLIP_P
                     first = 1 + 4 * c + sugg[c] if first == 0 else first
                     continue
             elif s * vy < 0.0:
-                sugg[c] = (CM_SLIP_P if vy > 0.0 else CM_SLIP_N)
+                sugg[c] = CM_SLIP_P if vy > 0.0 else CM_SLIP_N
                 first = 1 + 4 * c + sugg[c] if first == 0 else first
                 continue
         elif (tmask >> c) & 1:
@@ -2330,7 +2350,7 @@ def _sg_check(tb, r, code, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_
                     sugg[c] = CM_STICK
                     first = 1 + 4 * c + sugg[c] if first == 0 else first
                     continue
-                sugg[c] = (CM_SLIP_P if vy > 0.0 else CM_SLIP_N)
+                sugg[c] = CM_SLIP_P if vy > 0.0 else CM_SLIP_N
                 first = 1 + 4 * c + sugg[c] if first == 0 else first
                 continue
     return first
@@ -2348,7 +2368,9 @@ def _sg_resolve(tb, r, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind
     code = code0
     n_seen = 0
     for _ in range(8):
-        res = _sg_check(tb, r, code, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_mask)
+        res = _sg_check(
+            tb, r, code, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_mask
+        )
         if res == 0:
             return code, OK
         if res < 0:
@@ -2368,7 +2390,9 @@ def _sg_resolve(tb, r, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind
     code = code0
     n_seen = 0
     for _ in range(16):
-        res = _sg_check(tb, r, code, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_mask)
+        res = _sg_check(
+            tb, r, code, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_mask
+        )
         if res == 0:
             return code, OK
         if res < 0:
@@ -2415,11 +2439,21 @@ def _sg_resolve(tb, r, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind
             if changes != dist:
                 continue
             if (
-                _sg_check(tb, r, cand, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_mask)
+                _sg_check(
+                    tb, r, cand, code0, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_mask
+                )
                 == 0
             ):
                 return cand, OK
-    return code0, ERR_CONSISTENCY
+    # no consistent configuration (a Painleve-type instant the tolerances cannot decide):
+    # keep the configuration the event asked for (the lifting contacts off, the others as
+    # they were); counted in S_UNRESOLVED
+    keep = code0
+    if ev_kind == SE_LIFT:
+        for c in range(nc):
+            if (ev_mask >> c) & 1:
+                keep = _sg_with(keep, c, CM_OFF)
+    return keep, _SG_UNRESOLVED
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -2491,6 +2525,9 @@ def _sg_impact(tb, r, code, imask, q, qd, exact, ground, ws, wm, wi, stats, i):
         if (imask >> c) & 1:
             _, pz, _, _, _, _ = _sg_point(tb, r, c, q, qd, exact, gy, gz)
             q[1] -= pz - ground
+            # the snap (round-off: < 1e-9 of the body height) moves the CoM; its potential
+            # energy goes to the impact loss so that the energy balance stays closed
+            stats[i, S_IMPACT_LOSS] += tb.sf[r, SS_M] * tb.sf[r, SS_G] * (pz - ground)
             break
     ke0 = _sg_kinetic(tb, r, qd)
     n_active = 0
@@ -2544,6 +2581,11 @@ def _sg_impact(tb, r, code, imask, q, qd, exact, ground, ws, wm, wi, stats, i):
                 _sg_lu_solve(wm[WM_D], nrow, wi[WI_PIV], pi_row)
                 changed = False
                 ok = True
+                # impulse scale: a pull smaller than 1e-9 of it is round-off, not a pull
+                ptol = 0.0
+                for a in range(nrow):
+                    ptol = max(ptol, abs(pi_row[a]))
+                ptol = 1e-9 * max(ptol, tb.sf[r, SS_M] * vscale) + 1e-300
                 a = 0
                 while a < nrow:
                     c = wi[WI_ROWC, a]
@@ -2557,7 +2599,7 @@ def _sg_impact(tb, r, code, imask, q, qd, exact, ground, ws, wm, wi, stats, i):
                         py = 0.0
                         pz = pi_row[a]
                         a += 1
-                    if pz < -1e-12 * abs(pz) - 1e-300 and not touching:
+                    if pz < -ptol and not touching:
                         ok = False  # this active contact would pull: another subset
                         break
                     if mi == 1 and not (
@@ -2603,7 +2645,9 @@ def _sg_impact(tb, r, code, imask, q, qd, exact, ground, ws, wm, wi, stats, i):
             im[c] = base[c]
             if im[c] == 1 and (imask >> c) & 1:
                 im[c] = 4
-        nrow = _sg_impact_rows(tb, r, nq, nc, q, qd, exact, mu_eff, im, tgt, v0y, v0z, wm, wi, pi_row)
+        nrow = _sg_impact_rows(
+            tb, r, nq, nc, q, qd, exact, mu_eff, im, tgt, v0y, v0z, wm, wi, pi_row
+        )
         if nrow > 0:
             if not _sg_factor(tb, r, nq, nrow, wm, wi):
                 return -1
@@ -2847,8 +2891,10 @@ def _sg_event_functionals(tb, r, s, rr, dd, nfn, mu, ground, vcmd, ws, we, wi):
         if kind == SE_TOUCH:
             for j in range(nq):
                 wrow[j] = tb.cg[r, c, CG_GZ + j]
-            const = tb.cg[r, c, CG_AZ] - ground + _sg_coord_functional(
-                tb, r, s, rr, dd, nq, wrow, rho, False, row
+            const = (
+                tb.cg[r, c, CG_AZ]
+                - ground
+                + _sg_coord_functional(tb, r, s, rr, dd, nq, wrow, rho, False, row)
             )
         elif kind == SE_SLIPSTOP:
             sg = 1.0 if _sg_cmode(tb.ccode[r, s], c) == CM_SLIP_P else -1.0
@@ -2977,7 +3023,8 @@ def _sg_prod_int(a0, a1, a2, ca, b0, b1, b2, cb, lam_row, wt_row, nt, length):
         for m in range(nt):
             prod = 0.5 * (
                 ca[j] * cb[m] * _sg_int_texp(lam_row[j] + lam_row[m], length, 0)
-                + ca[j] * cb[m].conjugate()
+                + ca[j]
+                * cb[m].conjugate()
                 * _sg_int_texp(lam_row[j] + lam_row[m].conjugate(), length, 0)
             )
             total += wt_row[j] * wt_row[m] * prod.real
@@ -3050,9 +3097,13 @@ def _sg_piece_sensing(tb, r, s, rr, dd, nt, nq, omega, psi0, length, ws, wc, sta
         )
         for j in range(nt):
             lam = lam_row[j]
-            acc += wt_row[j] * 0.5 * (
-                ca[j] * _sg_int_texp(lam + iw, length, 0)
-                + ca[j].conjugate() * _sg_int_texp(lam.conjugate() + iw, length, 0)
+            acc += (
+                wt_row[j]
+                * 0.5
+                * (
+                    ca[j] * _sg_int_texp(lam + iw, length, 0)
+                    + ca[j].conjugate() * _sg_int_texp(lam.conjugate() + iw, length, 0)
+                )
             )
         acc *= rot
         stats[i, S_SENSE_AMP + k] += acc.real
@@ -3141,7 +3192,10 @@ def _sg_exp_value(c0, c1, c2, coef, k, lam_row, wt_row, nt, t):
     for j in range(nt):
         lam = lam_row[j]
         ex = math.exp(lam.real * t)
-        val += wt_row[j] * (coef[k, j] * complex(ex * math.cos(lam.imag * t), ex * math.sin(lam.imag * t))).real
+        val += (
+            wt_row[j]
+            * (coef[k, j] * complex(ex * math.cos(lam.imag * t), ex * math.sin(lam.imag * t))).real
+        )
     return val
 
 
@@ -3184,8 +3238,18 @@ def _sg_sup(tb, r, s, dd, nt, row, const, sign, length, best, ws, wc):
             for j in range(nt):
                 wc[k0 + 1, j] = -wc[k0 + 1, j]
         root, _n = _first_root(
-            sg * c1, sg * 2.0 * c2, 0.0, coef, 1, lam_row, wt_row, nt, length, ws[W_MAG],
-            ws[W_ABSL], t,
+            sg * c1,
+            sg * 2.0 * c2,
+            0.0,
+            coef,
+            1,
+            lam_row,
+            wt_row,
+            nt,
+            length,
+            ws[W_MAG],
+            ws[W_ABSL],
+            t,
         )
         if not rising:
             for j in range(nt):
@@ -3380,8 +3444,12 @@ def _sg_settle(tb, r, x, ix, i, code_old, tmask, vcmd, exact, ws, wm, wi, stats,
     q = x[i, XS_Q : XS_Q + nq]
     qd = x[i, XS_QD : XS_QD + nq]
     mu = tb.sf[r, SS_MU]
-    new, st = _sg_resolve(tb, r, code_old, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_mask)
-    if st != OK:
+    new, st = _sg_resolve(
+        tb, r, code_old, tmask, q, qd, vcmd, exact, mu, ws, wm, wi, ev_kind, ev_mask
+    )
+    if st == _SG_UNRESOLVED:
+        stats[i, S_UNRESOLVED] += 1.0
+    elif st != OK:
         return st
     for c in range(tb.si[r, SI_C]):
         if _sg_cmode(code_old, c) != CM_OFF and _sg_cmode(new, c) == CM_OFF:
@@ -3435,8 +3503,21 @@ def _sg_apply_event(tb, x, ix, i, kind, c, ev_mask, vcmd, exact, ws, wm, wi, sta
         if not _sg_project(tb, r, code, q, qd, exact, mu, ws, wm, wi, stats, i):
             return ERR_CONSISTENCY
     return _sg_settle(
-        tb, r, x, ix, i, code, _sg_active_mask(tb, r, code), vcmd, exact, ws, wm, wi, stats,
-        kind, ev_mask,
+        tb,
+        r,
+        x,
+        ix,
+        i,
+        code,
+        _sg_active_mask(tb, r, code),
+        vcmd,
+        exact,
+        ws,
+        wm,
+        wi,
+        stats,
+        kind,
+        ev_mask,
     )
 
 
@@ -3479,7 +3560,10 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
     integrator = int(opts[O_INTEGRATOR])
     exact_kin = integrator == SG_RK4_EXACT
     max_events = int(opts[O_MAX_EVENTS])
-    diag = opts[O_DIAGNOSTICS] > 0.5
+    # O_DIAGNOSTICS bit 0: energy bookkeeping, bit 1: per-module lock-in sensing
+    flags = int(opts[O_DIAGNOSTICS] + 0.5)
+    diag = (flags & 1) == 1
+    sensing = (flags & 2) == 2
     rec_dt = opts[O_REC_DT]
     recording = rec.shape[0] > 0 and rec_dt > 0.0
     mu = tb.sf[r, SS_MU]
@@ -3543,7 +3627,10 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                     if wi[WI_KIND, k] != kind:
                         continue
                     val = we[k, WE_C0] + (we[k, WE_C1] + we[k, WE_C2] * t_event) * t_event
-                    mag = abs(we[k, WE_C0]) + (abs(we[k, WE_C1]) + abs(we[k, WE_C2]) * t_event) * t_event
+                    mag = (
+                        abs(we[k, WE_C0])
+                        + (abs(we[k, WE_C1]) + abs(we[k, WE_C2]) * t_event) * t_event
+                    )
                     for j in range(nt):
                         lam = lam_row[j]
                         ex = math.exp(lam.real * t_event)
@@ -3564,8 +3651,18 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                     _sg_z_at(tb, r, s, dd, nt, ws, wc, tau, z, zd)
                     _sg_q_from_z(tb, r, s, rr, nq, z, zd, ws[W_RHO], ws[W_QS], ws[W_QDS])
                     _sg_record(
-                        tb, r, code, ws[W_QS], ws[W_QDS], False, t_now + tau, vcmd, rec, stats,
-                        i, ws,
+                        tb,
+                        r,
+                        code,
+                        ws[W_QS],
+                        ws[W_QDS],
+                        False,
+                        t_now + tau,
+                        vcmd,
+                        rec,
+                        stats,
+                        i,
+                        ws,
                     )
                     t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
             if code == 0:
@@ -3577,11 +3674,14 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                     tb, r, s, code, rr, dd, nt, nq, ground, t_event, ws, wc, x, i, stats
                 )
             if diag:
-                _sg_piece_energy(tb, r, s, code, rr, dd, nt, nq, mu, vcmd, t_event, ws, wc, stats, i)
+                _sg_piece_energy(
+                    tb, r, s, code, rr, dd, nt, nq, mu, vcmd, t_event, ws, wc, stats, i
+                )
                 for k in range(nq):
                     ws[W_Q0, k] = q[k]
-            psi0 = x[i, XS_PH] + omega * (t_now - x[i, XS_PHT])
-            _sg_piece_sensing(tb, r, s, rr, dd, nt, nq, omega, psi0, t_event, ws, wc, stats, i)
+            if sensing:
+                psi0 = x[i, XS_PH] + omega * (t_now - x[i, XS_PHT])
+                _sg_piece_sensing(tb, r, s, rr, dd, nt, nq, omega, psi0, t_event, ws, wc, stats, i)
             _sg_z_at(tb, r, s, dd, nt, ws, wc, t_event, z, zd)
             _sg_q_from_z(tb, r, s, rr, nq, z, zd, ws[W_RHO], q, qd)
             if diag:
@@ -3607,7 +3707,6 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                     ev_c = wi[WI_CON, k]
                     t_event = 0.0
             tau = 0.0
-            sens = ws[W_T4]
             while kind == SE_NONE and tau < horizon:
                 hs = min(hstep, horizon - tau)
                 if horizon - tau - hs < 1e-3 * hstep:
@@ -3627,8 +3726,19 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                                 tb, r, code, s0, vcmd, exact_kin, mu, mid, ws[W_QS], ws, wm, wi
                             )
                             _sg_event_values(
-                                tb, r, code, ws[W_QS], vcmd, exact_kin, mu, ground, nfn, ws,
-                                wm, wi, ws[W_QDS],
+                                tb,
+                                r,
+                                code,
+                                ws[W_QS],
+                                vcmd,
+                                exact_kin,
+                                mu,
+                                ground,
+                                nfn,
+                                ws,
+                                wm,
+                                wi,
+                                ws[W_QDS],
                             )
                             if ws[W_QDS, k] <= 0.0:
                                 hi = mid
@@ -3645,7 +3755,7 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                 # sensing by the trapezoid rule over the step
                 psi_a = x[i, XS_PH] + omega * (t_now + tau - x[i, XS_PHT])
                 psi_b = psi_a + omega * hs
-                for mk in range(tb.si[r, SI_K]):
+                for mk in range(tb.si[r, SI_K] if sensing else 0):
                     sa = 0.0
                     sb = 0.0
                     for k in range(nq):
@@ -3653,20 +3763,32 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                             sa += tb.sv[r, SV_GAIN, k] * s0[k]
                             sb += tb.sv[r, SV_GAIN, k] * snew[k]
                     stats[i, S_SENSE_RMS + mk] += 0.5 * hs * (sa * sa + sb * sb)
-                    stats[i, S_SENSE_AMP + mk] += 0.5 * hs * (
-                        sa * math.cos(psi_a) + sb * math.cos(psi_b)
+                    stats[i, S_SENSE_AMP + mk] += (
+                        0.5 * hs * (sa * math.cos(psi_a) + sb * math.cos(psi_b))
                     )
-                    stats[i, S_SENSE_PHASE + mk] += 0.5 * hs * (
-                        sa * math.sin(psi_a) + sb * math.sin(psi_b)
+                    stats[i, S_SENSE_PHASE + mk] += (
+                        0.5 * hs * (sa * math.sin(psi_a) + sb * math.sin(psi_b))
                     )
                 if recording:
                     t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
                     while t_s <= t_now + tau + hs and stats[i, S_REC] < rec.shape[0]:
                         sub = max(t_s - t_now - tau, 0.0)
-                        _sg_rk4_step(tb, r, code, s0, vcmd, exact_kin, mu, sub, ws[W_QS], ws, wm, wi)
+                        _sg_rk4_step(
+                            tb, r, code, s0, vcmd, exact_kin, mu, sub, ws[W_QS], ws, wm, wi
+                        )
                         _sg_record(
-                            tb, r, code, ws[W_QS][:nq], ws[W_QS][nq : 2 * nq], exact_kin,
-                            t_now + tau + sub, vcmd, rec, stats, i, ws,
+                            tb,
+                            r,
+                            code,
+                            ws[W_QS][:nq],
+                            ws[W_QS][nq : 2 * nq],
+                            exact_kin,
+                            t_now + tau + sub,
+                            vcmd,
+                            rec,
+                            stats,
+                            i,
+                            ws,
                         )
                         t_s = opts[O_REC_T0] + stats[i, S_REC] * rec_dt
                 tau += hs
@@ -3822,8 +3944,24 @@ def _sg_finish(tb, x, ix, i, stats):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _sg_advance_lane(
-    tb, x, ix, i, freq_hz, volt_v, duration_s, stats, status, rec, cyc, evlog, opts, ws, wm, we,
-    wc, wi,
+    tb,
+    x,
+    ix,
+    i,
+    freq_hz,
+    volt_v,
+    duration_s,
+    stats,
+    status,
+    rec,
+    cyc,
+    evlog,
+    opts,
+    ws,
+    wm,
+    we,
+    wc,
+    wi,
 ):
     """Advance lane i by duration_s under a square wave (freq_hz, volt_v), resumable after
     SG_NEED_CONFIG: a fresh call (IS_STARTED == 0) resets the statistics."""
@@ -3856,8 +3994,17 @@ def _sg_advance_lane(
             return
         nq = tb.si[r, SI_NQ]
         _sg_note_heights(
-            tb, r, ix[i, IS_CODE], x[i, XS_Q : XS_Q + nq], x[i, XS_QD : XS_QD + nq], exact_kin,
-            x[i, XS_GROUND], x, i, stats, ws,
+            tb,
+            r,
+            ix[i, IS_CODE],
+            x[i, XS_Q : XS_Q + nq],
+            x[i, XS_QD : XS_QD + nq],
+            exact_kin,
+            x[i, XS_GROUND],
+            x,
+            i,
+            stats,
+            ws,
         )
         theta = x[i, XS_PH]
         level = volt_v if theta < math.pi else -volt_v
@@ -3867,8 +4014,21 @@ def _sg_advance_lane(
             x[i, XS_VCMD] = level
             code = ix[i, IS_CODE]
             st = _sg_settle(
-                tb, r, x, ix, i, code, _sg_active_mask(tb, r, code), level, exact_kin, ws, wm,
-                wi, stats, SE_NONE, 0,
+                tb,
+                r,
+                x,
+                ix,
+                i,
+                code,
+                _sg_active_mask(tb, r, code),
+                level,
+                exact_kin,
+                ws,
+                wm,
+                wi,
+                stats,
+                SE_NONE,
+                0,
             )
             if st == _SG_TUMBLE:
                 ix[i, IS_TUMBLED] = 1
@@ -3880,8 +4040,18 @@ def _sg_advance_lane(
         if rec.shape[0] > 0 and opts[O_REC_DT] > 0.0 and stats[i, S_REC] == 0.0:
             if x[i, XS_T] >= opts[O_REC_T0]:
                 _sg_record(
-                    tb, r, ix[i, IS_CODE], x[i, XS_Q : XS_Q + nq], x[i, XS_QD : XS_QD + nq],
-                    exact_kin, x[i, XS_T], x[i, XS_VCMD], rec, stats, i, ws,
+                    tb,
+                    r,
+                    ix[i, IS_CODE],
+                    x[i, XS_Q : XS_Q + nq],
+                    x[i, XS_QD : XS_QD + nq],
+                    exact_kin,
+                    x[i, XS_T],
+                    x[i, XS_VCMD],
+                    rec,
+                    stats,
+                    i,
+                    ws,
                 )
     t_end = x[i, XS_TEND]
     while ix[i, IS_TUMBLED] == 0:
@@ -3891,8 +4061,21 @@ def _sg_advance_lane(
         t_switch = t_ph + dtheta / omega
         last = t_switch >= t_end - 1e-12 * max(1.0, abs(t_end))
         st = _sg_run_interval(
-            tb, x, ix, i, t_end if last else t_switch, stats, rec, evlog, opts, ws, wm, we, wc,
-            wi, omega,
+            tb,
+            x,
+            ix,
+            i,
+            t_end if last else t_switch,
+            stats,
+            rec,
+            evlog,
+            opts,
+            ws,
+            wm,
+            we,
+            wc,
+            wi,
+            omega,
         )
         if st == SG_NEED_CONFIG:
             status[i] = st
@@ -3938,8 +4121,21 @@ def _sg_advance_lane(
         x[i, XS_PHT] = x[i, XS_T]
         code = ix[i, IS_CODE]
         st = _sg_settle(
-            tb, r, x, ix, i, code, _sg_active_mask(tb, r, code), new, exact_kin, ws, wm, wi,
-            stats, SE_NONE, 0,
+            tb,
+            r,
+            x,
+            ix,
+            i,
+            code,
+            _sg_active_mask(tb, r, code),
+            new,
+            exact_kin,
+            ws,
+            wm,
+            wi,
+            stats,
+            SE_NONE,
+            0,
         )
         if st == _SG_TUMBLE:
             ix[i, IS_TUMBLED] = 1
@@ -3964,8 +4160,24 @@ def _sg_advance_lane(
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def sag_advance_batch(
-    tb, x, ix, run, freq_hz, volt_v, duration_s, stats, status, rec, cyc, evlog, opts, ws, wm,
-    we, wc, wi,
+    tb,
+    x,
+    ix,
+    run,
+    freq_hz,
+    volt_v,
+    duration_s,
+    stats,
+    status,
+    rec,
+    cyc,
+    evlog,
+    opts,
+    ws,
+    wm,
+    we,
+    wc,
+    wi,
 ):
     """Advance the lanes with ``run[i] == 1`` (parallel lanes); sagittal robots.
 
@@ -3979,24 +4191,70 @@ def sag_advance_batch(
     for i in prange(x.shape[0]):
         if run[i] == 1:
             _sg_advance_lane(
-                tb, x, ix, i, freq_hz[i], volt_v[i], duration_s[i], stats, status,
-                rec if i == 0 else rec[:0], cyc if i == 0 else cyc[:0],
-                evlog if i == 0 else evlog[:0], opts, ws[i], wm[i], we[i], wc[i], wi[i],
+                tb,
+                x,
+                ix,
+                i,
+                freq_hz[i],
+                volt_v[i],
+                duration_s[i],
+                stats,
+                status,
+                rec if i == 0 else rec[:0],
+                cyc if i == 0 else cyc[:0],
+                evlog if i == 0 else evlog[:0],
+                opts,
+                ws[i],
+                wm[i],
+                we[i],
+                wc[i],
+                wi[i],
             )
 
 
 @njit(cache=True, error_model="numpy")
 def sag_advance_serial(
-    tb, x, ix, run, freq_hz, volt_v, duration_s, stats, status, rec, cyc, evlog, opts, ws, wm,
-    we, wc, wi,
+    tb,
+    x,
+    ix,
+    run,
+    freq_hz,
+    volt_v,
+    duration_s,
+    stats,
+    status,
+    rec,
+    cyc,
+    evlog,
+    opts,
+    ws,
+    wm,
+    we,
+    wc,
+    wi,
 ):
     """Same as :func:`sag_advance_batch` on one thread."""
     for i in range(x.shape[0]):
         if run[i] == 1:
             _sg_advance_lane(
-                tb, x, ix, i, freq_hz[i], volt_v[i], duration_s[i], stats, status,
-                rec if i == 0 else rec[:0], cyc if i == 0 else cyc[:0],
-                evlog if i == 0 else evlog[:0], opts, ws[i], wm[i], we[i], wc[i], wi[i],
+                tb,
+                x,
+                ix,
+                i,
+                freq_hz[i],
+                volt_v[i],
+                duration_s[i],
+                stats,
+                status,
+                rec if i == 0 else rec[:0],
+                cyc if i == 0 else cyc[:0],
+                evlog if i == 0 else evlog[:0],
+                opts,
+                ws[i],
+                wm[i],
+                we[i],
+                wc[i],
+                wi[i],
             )
 
 

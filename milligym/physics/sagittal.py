@@ -69,9 +69,7 @@ class LegModule:
         if not modes or not all(isinstance(m, LegMode) for m in modes):
             raise TypeError("modes must be a non-empty sequence of LegMode")
         if len(modes) > MAX_MODULE_MODES:
-            raise ValueError(
-                f"a leg module has at most {MAX_MODULE_MODES} modes, got {len(modes)}"
-            )
+            raise ValueError(f"a leg module has at most {MAX_MODULE_MODES} modes, got {len(modes)}")
         object.__setattr__(self, "modes", modes)
         object.__setattr__(
             self, "capacitance_f", check.positive("capacitance_f", self.capacitance_f, "F")
@@ -168,7 +166,9 @@ class SagittalRobot:
         if points is None or not all(isinstance(p, ContactPoint) for p in points):
             raise TypeError("points must be a sequence of ContactPoint")
         if len(points) > MAX_POINTS:
-            raise ValueError(f"at most {MAX_POINTS} contact points are supported, got {len(points)}")
+            raise ValueError(
+                f"at most {MAX_POINTS} contact points are supported, got {len(points)}"
+            )
         object.__setattr__(self, "points", points)
         object.__setattr__(
             self, "body_length_m", check.positive("body_length_m", self.body_length_m, "m")
@@ -192,8 +192,9 @@ class SagittalRobot:
             object.__setattr__(
                 self,
                 "tumble_angle_deg",
-                check.in_range("tumble_angle_deg", self.tumble_angle_deg, 0.0, 89.0, "deg",
-                               low_open=True),
+                check.in_range(
+                    "tumble_angle_deg", self.tumble_angle_deg, 0.0, 89.0, "deg", low_open=True
+                ),
             )
         if not isinstance(self.surface, Surface):
             raise TypeError(f"surface must be a Surface, got {self.surface!r}")
@@ -203,8 +204,14 @@ class SagittalRobot:
         object.__setattr__(
             self,
             "reference_voltage_v",
-            check.in_range("reference_voltage_v", self.reference_voltage_v, 0.0,
-                           self.max_voltage_v, "V", low_open=True),
+            check.in_range(
+                "reference_voltage_v",
+                self.reference_voltage_v,
+                0.0,
+                self.max_voltage_v,
+                "V",
+                low_open=True,
+            ),
         )
         if self.plastic_speed_mps is not None:
             object.__setattr__(
@@ -276,7 +283,10 @@ class SagittalRobot:
         """Tumble threshold actually used (deg)."""
         if self.tumble_angle_deg is not None:
             return self.tumble_angle_deg
-        return min(self.tipping_angle_deg, DEFAULT_TUMBLE_DEG)
+        tip = self.tipping_angle_deg
+        # supports all under the CoM (no lever): the linearised model has no toppling
+        # torque there, so only the validity limit applies
+        return DEFAULT_TUMBLE_DEG if tip < 1.0 else min(tip, DEFAULT_TUMBLE_DEG)
 
     @property
     def resolved_plastic_speed_mps(self) -> float:

@@ -56,7 +56,9 @@ class SagittalBatchSimulator:
     Args: as :class:`~milligym.physics.batch.BatchSimulator`; ``integrator`` is
     ``"exact"`` (event-driven closed form, linearised pitch kinematics), ``"rk4"`` (fixed
     steps, same linearised model) or ``"rk4_exact"`` (fixed steps with the exact rotation
-    R(theta): the reference that measures the linearisation error).
+    R(theta): the reference that measures the linearisation error). ``sensing`` fills the
+    per-module lock-in columns (``S_SENSE_*``; exact piece integrals, costly: off by
+    default); ``diagnostics`` the energy columns.
     """
 
     def __init__(
@@ -72,6 +74,7 @@ class SagittalBatchSimulator:
         max_surfaces: int | None = None,
         max_segments: int | None = None,
         max_dim: int | None = None,
+        sensing: bool = False,
     ) -> None:
         resolved = list(robots)
         if not resolved or not all(isinstance(r, SagittalRobot) for r in resolved):
@@ -109,7 +112,8 @@ class SagittalBatchSimulator:
             rk4_step_s = 1.0 / (max(r.max_frequency_hz for r in resolved) * 200.0)
         opts[K.O_RK4_STEP] = check.positive("rk4_step_s", rk4_step_s, "s")
         opts[K.O_MAX_EVENTS] = check.integer("max_events", max_events, 1, 10**9)
-        opts[K.O_DIAGNOSTICS] = 1.0 if diagnostics else 0.0
+        # bit 0: energy bookkeeping, bit 1: per-module lock-in sensing columns
+        opts[K.O_DIAGNOSTICS] = (1.0 if diagnostics else 0.0) + (2.0 if sensing else 0.0)
         self._opts = opts
         self.x = np.zeros((n, K.SG_NX))
         self.ix = np.zeros((n, K.SG_NI), np.int64)

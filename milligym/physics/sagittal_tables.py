@@ -297,8 +297,10 @@ def build_configuration(robot: SagittalRobot, st: _Static, mu: float, code: int)
         u2, s2, vt2 = np.linalg.svd(a2)
         tol = 1e-10 * max(1.0, s2[0])
         n_rng = int(np.sum(s2 > tol))
-        s3 = np.linalg.svd(a2 @ a_hat, compute_uv=False)
-        if int(np.sum(s3 > 1e-10 * max(1.0, s3[0]))) != n_rng:
+        # index <= 2: the algebraic multiplicity of the zero eigenvalue (eigenvalues of
+        # A_hat within 1e-5: a defective zero splits by ~eps^(1/m)) equals dim null(A^2)
+        n_zero = int(np.sum(np.abs(np.linalg.eigvals(a_hat)) <= 1e-5))
+        if n_zero > dd - n_rng:
             raise ValueError(
                 f"robot {robot.name!r}: configuration {modes} has rigid directions with a "
                 "nilpotency index above 2 (damping coupled to a free direction); the exact "

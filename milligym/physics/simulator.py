@@ -20,7 +20,6 @@ from milligym.physics.batch import (
     MAX_FREQUENCY_HZ,
     BatchSimulator,
     SimulationError,
-    lane_state,
 )
 from milligym.physics.metrics import averaging_window, cost_of_transport, window_metrics
 from milligym.physics.presets import get_robot

@@ -131,7 +131,9 @@ def test_exact_and_rk4_agree_in_regular_hopping(detune):
     log_r, s_r = _events(rk4, 2.0, 160.0, horizon)
     n = min(len(log_e), len(log_r), 40)
     assert n >= 20
-    assert np.array_equal(log_e[:n, [K.L_KIND, K.L_MODE, K.L_FOOT_Y]], log_r[:n, [K.L_KIND, K.L_MODE, K.L_FOOT_Y]])
+    assert np.array_equal(
+        log_e[:n, [K.L_KIND, K.L_MODE, K.L_FOOT_Y]], log_r[:n, [K.L_KIND, K.L_MODE, K.L_FOOT_Y]]
+    )
     assert np.max(np.abs(log_e[:n, K.L_T] - log_r[:n, K.L_T])) < 1e-7
     for col in (K.S_PROGRESS, K.S_COM_MAX, K.S_AIRBORNE, K.S_ENERGY):
         assert abs(s_e[col] - s_r[col]) <= 1e-4 * abs(s_e[col])
@@ -182,7 +184,7 @@ def test_energy_balance_closes(name, drive):
     losses = s[K.S_DAMP] + s[K.S_IMPACT_LOSS] + s[K.S_FRICTION_LOSS]
     scale = abs(s[K.S_W_ACT]) + abs(de) + losses
     assert abs(s[K.S_W_ACT] - de - losses) <= 1e-7 * scale
-    assert s[K.S_KE_GAIN] == 0
+    assert s[K.S_KE_GAIN] == 0 and s[K.S_UNRESOLVED] == 0
     assert s[K.S_IMPACTS] > 0
 
 
@@ -273,8 +275,8 @@ def test_public_accessors():
 
 def test_sensing_columns_exact_against_rk4():
     robot = get_robot("hexapod_modules").with_spread(2)
-    exact = BatchSimulator([robot], parallel=False)
-    rk4 = BatchSimulator([robot], parallel=False, integrator="rk4", rk4_step_s=2e-6)
+    exact = BatchSimulator([robot], parallel=False, sensing=True)
+    rk4 = BatchSimulator([robot], parallel=False, integrator="rk4", rk4_step_s=2e-6, sensing=True)
     s_e = exact.advance(216.0, 100.0, 0.1)[0]
     s_r = rk4.advance(216.0, 100.0, 0.1)[0]
     for base in (K.S_SENSE_RMS, K.S_SENSE_AMP):
@@ -289,9 +291,7 @@ def test_sensing_columns_exact_against_rk4():
 def test_bad_parameters_are_refused_with_the_allowed_values():
     mode = biped().modes[0]
     with pytest.raises(ValueError, match="depth_m"):
-        SagittalRobot(
-            "x", 1e-3, (LegModule(0.0, 1e-3, (mode,)), LegModule(1e-3, 2e-3, (mode,)))
-        )
+        SagittalRobot("x", 1e-3, (LegModule(0.0, 1e-3, (mode,)), LegModule(1e-3, 2e-3, (mode,))))
     with pytest.raises(ValueError, match="not above the feet"):
         SagittalRobot(
             "x", 1e-3, (LegModule(0.0, 1e-3, (mode,)),), points=(ContactPoint((1e-3, -2e-3)),)
