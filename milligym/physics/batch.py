@@ -149,10 +149,11 @@ class BatchSimulator:
             :meth:`set_lane` (defaults: what the initial terrains need).
     """
 
-    def __new__(cls, robots: Sequence[str | Robot], *args: object, **kwargs: object):
+    def __new__(cls, robots: Sequence[str | Robot] | None = None, *args: object, **kwargs: object):
         # sagittal robots (leg modules, pitch) run on the sagittal kernel; a batch holds
-        # one kind only (their state layouts and tables differ)
-        if cls is BatchSimulator:
+        # one kind only (their state layouts and tables differ). Unpickling calls
+        # __new__ without arguments.
+        if cls is BatchSimulator and robots is not None:
             from milligym.physics.sagittal import SagittalRobot
             from milligym.physics.sagittal_batch import SagittalBatchSimulator
 
