@@ -61,7 +61,7 @@ from milligym.physics import (
     simulate,
 )
 from milligym.physics import kernels as K
-from milligym.physics.gait import HOP, IRREGULAR, RUN, STAND, classify
+from milligym.physics.gait import HOP, IRREGULAR, RUN, STAND, TUMBLE, WALK, classify
 from milligym.physics.simulator import averaging_window, cost_of_transport
 from milligym.physics.sweep import run_lanes as sweep_lanes
 from milligym.physics.tables import stance_frequencies_hz
@@ -86,7 +86,14 @@ PROG = "python -m milligym.validate"
 MM = 1e3  # m -> mm
 UJ = 1e6  # J -> uJ
 MW = 1e3  # W -> mW
-GAIT_COLOURS = {STAND: "0.75", HOP: "tab:green", RUN: "tab:blue", IRREGULAR: "tab:orange"}
+GAIT_COLOURS = {
+    STAND: "0.75",
+    HOP: "tab:green",
+    RUN: "tab:blue",
+    IRREGULAR: "tab:orange",
+    WALK: "tab:olive",
+    TUMBLE: "0.2",
+}
 
 # ------------------------------------------------------------------------ tolerances
 # Chosen a priori from the kind of number, never from the model's output:

@@ -310,9 +310,14 @@ def plot(result: GaitMap, out_dir: Path) -> tuple[Path, Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     f, v = result.frequencies_hz, result.voltages_v
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
-    colours = ListedColormap(["#dddddd", "#4c9be8", "#e8834c", "#9b59b6"])
-    mesh = ax.pcolormesh(f, v, result.gait, cmap=colours, vmin=-0.5, vmax=3.5, shading="nearest")
-    cbar = fig.colorbar(mesh, ticks=range(4))
+    # stand, hop, run, irregular, walk, tumble (gaits.GAITS order)
+    palette = ["#dddddd", "#4c9be8", "#e8834c", "#9b59b6", "#5cb85c", "#333333"]
+    n_gaits = len(gaits.GAITS)
+    colours = ListedColormap(palette[:n_gaits])
+    mesh = ax.pcolormesh(
+        f, v, result.gait, cmap=colours, vmin=-0.5, vmax=n_gaits - 0.5, shading="nearest"
+    )
+    cbar = fig.colorbar(mesh, ticks=range(n_gaits))
     cbar.ax.set_yticklabels(list(gaits.GAITS))
     run_mask = result.regime_masks()["running"]
     ax.contour(f, v, run_mask.astype(float), levels=[0.5], colors="k", linewidths=1.0)
