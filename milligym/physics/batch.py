@@ -18,6 +18,13 @@ from milligym.physics import kernels as K
 from milligym.physics.jit import first_call_notice
 from milligym.physics.presets import get_robot
 from milligym.physics.robot import Robot
+from milligym.physics.status import (  # noqa: F401  (re-exported)
+    MAX_DURATION_S,
+    MAX_FREQUENCY_HZ,
+    STATUS_TEXT,
+    SimulationError,
+    check_drive,
+)
 from milligym.physics.tables import (
     PHASE_STICK,
     GroundArrays,
@@ -32,57 +39,7 @@ from milligym.physics.tables import (
 from milligym.physics.terrain import Surface, Terrain
 
 INTEGRATORS = ("exact", "rk4")
-MAX_FREQUENCY_HZ = 1e5
-MAX_DURATION_S = 1e5
 DEFAULT_MAX_EVENTS = 20000
-
-_STATUS_TEXT = {
-    K.ERR_EVENT_CAP: "event cap reached inside one half period (contact chattering)",
-    K.ERR_ROOT: "event root search did not converge",
-    K.ERR_NONFINITE: "state became non-finite",
-    K.ERR_CONSISTENCY: "contact mode could not be resolved at an instant (Painleve-type)",
-    K.ERR_PHASE: "entered a contact phase that the surface does not allow",
-}
-
-
-class SimulationError(RuntimeError):
-    """The simulation could not continue; ``state`` holds the lane state that caused it."""
-
-    def __init__(self, message: str, state: dict[str, object]):
-        super().__init__(f"{message}; state: {state}")
-        self.message = message
-        self.state = state
-
-    def __reduce__(self):
-        # picklable with its two arguments (a Ray task's error travels pickled)
-        return (type(self), (self.message, self.state))
-
-
-def check_drive(
-    robots: Sequence[Robot],
-    frequency_hz: np.ndarray,
-    voltage_v: np.ndarray,
-    duration_s: np.ndarray,
-) -> None:
-    """Raise ``ValueError`` naming the first bad lane value (arrays: one entry per lane)."""
-    for name, arr, low, high, unit in (
-        ("frequency_hz", frequency_hz, 0.0, MAX_FREQUENCY_HZ, "Hz"),
-        ("duration_s", duration_s, 0.0, MAX_DURATION_S, "s"),
-    ):
-        bad = ~np.isfinite(arr) | (arr <= low) | (arr > high)
-        if np.any(bad):
-            lane = int(np.flatnonzero(bad)[0])
-            raise ValueError(
-                f"{name}[{lane}] must be in ({low:g}, {high:g}] {unit}, got {arr[lane]!r}"
-            )
-    v_max = np.array([r.max_voltage_v for r in robots])
-    bad = ~np.isfinite(voltage_v) | (voltage_v < 0.0) | (voltage_v > v_max)
-    if np.any(bad):
-        lane = int(np.flatnonzero(bad)[0])
-        raise ValueError(
-            f"voltage_v[{lane}] must be in [0, {v_max[lane]:g}] V "
-            f"(robot {robots[lane].name!r}), got {voltage_v[lane]!r}"
-        )
 
 
 def check_contact_model(robot: Robot, terrain: Terrain) -> None:
@@ -149,6 +106,26 @@ class BatchSimulator:
         max_surfaces, max_segments: capacity for terrains set later with
             :meth:`set_lane` (defaults: what the initial terrains need).
     """
+
+    def __new__(cls, robots: Sequence[str | Robot] | None = None, *args: object, **kwargs: object):
+        # sagittal robots (leg modules, pitch) run on the sagittal kernel; a batch holds
+        # one kind only (their state layouts and tables differ). Unpickling calls
+        # __new__ without arguments.
+        if cls is BatchSimulator and robots is not None:
+            from milligym.physics.sagittal import SagittalRobot
+            from milligym.physics.sagittal_batch import SagittalBatchSimulator
+
+            kinds = {isinstance(get_robot(r), SagittalRobot) for r in robots}
+            if len(kinds) > 1:
+                raise ValueError(
+                    "a batch holds either symmetric Robot lanes or SagittalRobot lanes, not "
+                    "both; split the robots into one BatchSimulator per kind"
+                )
+            if kinds == {True}:
+                sim = object.__new__(SagittalBatchSimulator)
+                sim.__init__([get_robot(r) for r in robots], *args, **kwargs)
+                return sim
+        return super().__new__(cls)
 
     def __init__(
         self,
@@ -246,29 +223,6 @@ class BatchSimulator:
         ix[lane, K.I_SLIP] = 1
         ix[lane, K.I_SEG] = k_seg
 
-    # ------------------------------------------------------------------ read-outs
-    def com_position_m(self) -> np.ndarray:
-        """(y, z) of every lane's centre of mass, ``(N, 2)`` (m; a copy)."""
-        return self.x[:, [K.X_Y, K.X_Z]].copy()
-
-    def time_s(self) -> np.ndarray:
-        """Simulated time of every lane (s; a copy)."""
-        return self.x[:, K.X_T].copy()
-
-    def foot_position_m(self, lane: int) -> tuple[float, float]:
-        """(y, z) of lane ``lane``'s foot (m): the CoM minus the leg's modal displacement."""
-        n = int(self._tables.counts[lane, K.C_NMODES])
-        x = self.x[lane]
-        q = x[K.X_Q : K.X_Q + n]
-        ey = self._tables.modes[lane, K.M_EY, :n]
-        ez = self._tables.modes[lane, K.M_EZ, :n]
-        return float(x[K.X_Y] - float(ey @ q)), float(x[K.X_Z] - float(ez @ q))
-
-    def surface_under_foot(self, lane: int) -> Surface:
-        """The :class:`Surface` of the terrain segment lane ``lane``'s foot is over."""
-        terrain = self.terrains[lane]
-        return terrain.surfaces[terrain.surface_index[int(self.ix[lane, K.I_SEG])]]
-
     def check_drive(
         self, frequency_hz: np.ndarray, voltage_v: np.ndarray, duration_s: np.ndarray
     ) -> None:
@@ -338,8 +292,78 @@ class BatchSimulator:
             raise SimulationError(self.error_message(lane), lane_state(self.x, self.ix, lane))
 
     def error_message(self, lane: int) -> str:
-        text = _STATUS_TEXT.get(int(self.status[lane]), "unknown error")
+        text = STATUS_TEXT.get(int(self.status[lane]), "unknown error")
         return f"lane {lane} (robot {self.robots[lane].name!r}): {text}"
+
+    record_width = K.NREC
+    record_names = (
+        "t_s",
+        "y_m",
+        "z_m",
+        "vy_mps",
+        "vz_mps",
+        "foot_y_m",
+        "foot_z_m",
+        "mode",
+        "pzt_v",
+        "drive_v",
+        "q1_m",
+        "q2_m",
+    )
+
+    def lane_state(self, lane: int) -> dict[str, object]:
+        """Readable snapshot of one lane's state (SI units)."""
+        return lane_state(self.x, self.ix, lane)
+
+    # ------------------------------------------------------------------ read-outs
+    # The same read-outs on both batch simulators (this one and the sagittal one), so the
+    # envs never read a kernel's state layout.
+    def time_s(self) -> np.ndarray:
+        """Simulated time of every lane (s; a copy)."""
+        return self.x[:, K.X_T].copy()
+
+    def com_y_m(self) -> np.ndarray:
+        """CoM position along the course of every lane (m; a copy)."""
+        return self.x[:, K.X_Y].copy()
+
+    def com_position_m(self) -> np.ndarray:
+        """(y, z) of every lane's centre of mass, ``(N, 2)`` (m; z absolute, a copy)."""
+        return self.x[:, [K.X_Y, K.X_Z]].copy()
+
+    def com_z_m(self) -> np.ndarray:
+        """CoM height of every lane above the ground under its foot (m)."""
+        h = self._ground.profile[np.arange(self.n_lanes), K.G_HEIGHT, self.ix[:, K.I_SEG]]
+        return self.x[:, K.X_Z] - h
+
+    def pitch_rad(self) -> np.ndarray:
+        """Body pitch (rad): always 0 for the symmetric model."""
+        return np.zeros(self.n_lanes)
+
+    def tumbled(self) -> np.ndarray:
+        """The symmetric model has no pitch and cannot tumble: all False."""
+        return np.zeros(self.n_lanes, bool)
+
+    def foot_position_m(self, lane: int) -> tuple[float, float]:
+        """(y, z) of lane ``lane``'s foot (m): the CoM minus the leg's modal displacement."""
+        n = int(self._tables.counts[lane, K.C_NMODES])
+        x = self.x[lane]
+        q = x[K.X_Q : K.X_Q + n]
+        ey = self._tables.modes[lane, K.M_EY, :n]
+        ez = self._tables.modes[lane, K.M_EZ, :n]
+        return float(x[K.X_Y] - float(ey @ q)), float(x[K.X_Z] - float(ez @ q))
+
+    def foot_positions_m(self) -> np.ndarray:
+        """(N, 1, 2) foot position (y, z) of every lane (m; one collective foot)."""
+        return np.array([[self.foot_position_m(lane)] for lane in range(self.n_lanes)])
+
+    def surface_under_foot(self, lane: int) -> Surface:
+        """The :class:`Surface` of the terrain segment lane ``lane``'s foot is over."""
+        terrain = self.terrains[lane]
+        return terrain.surfaces[terrain.surface_index[int(self.ix[lane, K.I_SEG])]]
+
+    def surface_under_feet(self) -> list[Surface]:
+        """The surface under every lane's foot."""
+        return [self.surface_under_foot(lane) for lane in range(self.n_lanes)]
 
     def mechanical_energy_j(self) -> np.ndarray:
         """Kinetic + elastic + gravitational energy (J) of every lane."""

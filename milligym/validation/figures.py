@@ -12,11 +12,18 @@ import math
 import numpy as np
 
 from milligym.physics import GAITS, NondimGroups, Robot, simulate
-from milligym.physics.gait import HOP, IRREGULAR, RUN, STAND
+from milligym.physics.gait import HOP, IRREGULAR, RUN, STAND, TUMBLE, WALK
 from milligym.validation.report import MM, Figure
 from milligym.validation.runner import Context, Ensemble
 
-GAIT_COLOURS = {STAND: "0.75", HOP: "tab:green", RUN: "tab:blue", IRREGULAR: "tab:orange"}
+GAIT_COLOURS = {
+    STAND: "0.75",
+    HOP: "tab:green",
+    RUN: "tab:blue",
+    IRREGULAR: "tab:orange",
+    WALK: "tab:olive",
+    TUMBLE: "0.2",
+}
 
 
 def _pyplot():
