@@ -14,7 +14,9 @@ from milligym.calibration.report import write_report
 
 
 def main(argv: list[str] | None = None) -> int:
-    from milligym.physics import families
+    from milligym.physics import families, module_families
+
+    all_families = {**families.FAMILIES, **module_families.MODULE_FAMILIES}
 
     parser = argparse.ArgumentParser(
         prog="python -m milligym.calibrate", description="Fit a robot family to measured points."
@@ -22,7 +24,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--family",
         default="biped",
-        choices=sorted(families.FAMILIES),
+        choices=sorted(all_families),
         help="parameterised robot family to fit",
     )
     parser.add_argument(
@@ -51,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     add_backend_arguments(parser)
     args = parser.parse_args(argv)
-    family_fn, params, default_data = families.FAMILIES[args.family]
+    family_fn, params, default_data = all_families[args.family]
     data_name = args.data or default_data
     dataset = (
         Dataset.load(data_name)

@@ -10,6 +10,7 @@ quantity           meaning (ensemble mean over seeded 5 % realisations)
 ``clearance_m``    per-cycle maximum foot height, averaged over cycles (m)
 ``hop_fraction``   fraction of realisations whose gait is ``hop``
 ``tumble_fraction`` fraction of realisations that tumbled
+``walk_fraction``  fraction of realisations whose gait is ``walk`` (a foot always down)
 ``eta``            cost of transport, paper eq. 21 (dimensionless)
 =================  =========================================================
 
@@ -46,6 +47,7 @@ QUANTITIES = (
     "clearance_m",
     "hop_fraction",
     "tumble_fraction",
+    "walk_fraction",
     "eta",
 )
 KINDS = ("target", "upper", "lower")

@@ -10,6 +10,7 @@ A non-finite term (a failed lane) counts 1000.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from typing import Any
 
@@ -22,7 +23,7 @@ from milligym.physics.metrics import window_metrics, window_schedule
 from milligym.physics.robot import Robot
 from milligym.physics.sweep import run_lanes
 
-FRACTIONS = ("hop_fraction", "tumble_fraction")
+FRACTIONS = ("hop_fraction", "tumble_fraction", "walk_fraction")
 FAILED_TERM = 1e3
 
 
@@ -38,7 +39,9 @@ def evaluate_points(
 
     Each lane is a seeded realisation; a transient of max(2 periods, 0.2 s) is
     discarded, then ``window_s`` (rounded to whole periods, at least one) is measured.
-    A lane whose simulation fails counts as NaN (the candidate is then penalised).
+    A lane whose simulation fails is left out of its point's mean; a point where more
+    than half of the realisations fail is NaN (the candidate is then penalised);
+    ``failed_fraction`` reports the share per point.
     ``backend``: where the lanes run (:mod:`milligym.backends`; default local).
     """
     lanes: list[Robot] = []
@@ -56,7 +59,8 @@ def evaluate_points(
     sweep = run_lanes(lanes, f_arr, np.array(volt), transient, window, backend=backend)
     n_r, n_p, n_s = len(robots), len(points), len(seeds)
     measured = window_metrics(sweep.stats.reshape(n_r, n_p, n_s, K.NSTAT), robots)
-    tumble_code = gaits.GAITS.index("tumble") if "tumble" in gaits.GAITS else -2
+    tumble_code = gaits.GAITS.index("tumble")
+    walk_code = gaits.GAITS.index("walk")
     bad = sweep.failed.reshape(n_r, n_p, n_s)
     values = {
         "speed_mps": measured.speed_mps,
@@ -65,13 +69,20 @@ def evaluate_points(
         "clearance_m": measured.clearance_m,
         "hop_fraction": (measured.gait == gaits.HOP).astype(float),
         "tumble_fraction": (measured.gait == tumble_code).astype(float),
+        "walk_fraction": (measured.gait == walk_code).astype(float),
         "eta": measured.eta,
     }
-    out = {}
-    for name in QUANTITIES:
-        per_lane = np.where(bad, np.nan, values[name])
-        out[name] = per_lane.mean(axis=2)
-        out[name + "_sd"] = per_lane.std(axis=2)
+    # a rare failed lane (SimulationError) leaves its point's mean to the other
+    # realisations; a point where most of them fail is NaN (the candidate is penalised)
+    failed = bad.mean(axis=2)
+    out = {"failed_fraction": failed}
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for name in QUANTITIES:
+            per_lane = np.where(bad, np.nan, values[name])
+            mean = np.nanmean(per_lane, axis=2)
+            out[name] = np.where(failed > 0.5, np.nan, mean)
+            out[name + "_sd"] = np.nanstd(per_lane, axis=2)
     return out
 
 

@@ -220,3 +220,43 @@ FAMILIES = {
     "hexapod": (multi_leg_hexapod, HEXAPOD_PARAMETERS, "paper_hexapod"),
     "quadruped": (multi_leg_quadruped, HEXAPOD_PARAMETERS, "paper_quadruped"),
 }
+
+
+# The shipped fits of the collective robots (presets ``biped``, ``hexapod``,
+# ``quadruped``; commands and reports in their docstrings and docs/calibration/). The
+# sagittal robots of :mod:`milligym.physics.module_families` start from the same modes.
+BIPED_COLLECTIVE_FIT = dict(
+    mode2_mass_ratio=0.126077,
+    mode2_pinned_hz=222.737,
+    mode2_zeta=0.0202653,
+    mode2_gain_ratio=0.0561121,
+    mode2_angle_deg=-2.72827,
+    friction=0.237577,
+    mode1_gain_scale=0.89004,
+)
+HEXAPOD_COLLECTIVE_FIT = dict(
+    mode1_mass_ratio=0.6,
+    mode1_pinned_hz=241.642,
+    mode1_zeta=0.152516,
+    mode1_gain_mnpv=1.40014,
+    mode1_angle_deg=53.7606,
+    mode2_mass_ratio=0.0686063,
+    mode2_pinned_hz=339.88,
+    mode2_zeta=0.0366424,
+    mode2_gain_ratio=0.41693,
+    mode2_angle_deg=-4.64367,
+    friction=0.677023,
+)
+QUADRUPED_COLLECTIVE_FIT = dict(
+    mode1_mass_ratio=0.597746,
+    mode1_pinned_hz=236.304,
+    mode1_zeta=0.144901,
+    mode1_gain_mnpv=0.880088,
+    mode1_angle_deg=50.1873,
+    mode2_mass_ratio=0.0785565,
+    mode2_pinned_hz=363.63,
+    mode2_zeta=0.0227568,
+    mode2_gain_ratio=0.461541,
+    mode2_angle_deg=-5.08592,
+    friction=0.475958,
+)

@@ -8,7 +8,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from milligym.physics.families import multi_leg_hexapod, multi_leg_quadruped, two_mode_biped
+from milligym.physics.families import (
+    BIPED_COLLECTIVE_FIT,
+    HEXAPOD_COLLECTIVE_FIT,
+    QUADRUPED_COLLECTIVE_FIT,
+    multi_leg_hexapod,
+    multi_leg_quadruped,
+    two_mode_biped,
+)
 from milligym.physics.paper import mems, table2
 from milligym.physics.robot import Robot
 from milligym.physics.sagittal import SagittalRobot, split_symmetric
@@ -27,15 +34,7 @@ def biped() -> Robot:
     ~34 mm/s, hopping cheaper per metre than running. Fit report with residuals:
     ``docs/calibration/fit_biped.md`` (J = 0.225).
     """
-    return two_mode_biped(
-        mode2_mass_ratio=0.126077,
-        mode2_pinned_hz=222.737,
-        mode2_zeta=0.0202653,
-        mode2_gain_ratio=0.0561121,
-        mode2_angle_deg=-2.72827,
-        friction=0.237577,
-        mode1_gain_scale=0.89004,
-    )
+    return two_mode_biped(**BIPED_COLLECTIVE_FIT)
 
 
 def hexapod() -> Robot:
@@ -56,19 +55,7 @@ def hexapod() -> Robot:
     ``20 40 8 --window-s 2.0 --initial-spread 0.1 --rng 9`` (speed bounds at 170 mm/s,
     the shipped dataset). Fit report: ``docs/calibration/fit_hexapod.md`` (J = 0.039).
     """
-    return multi_leg_hexapod(
-        mode1_mass_ratio=0.6,
-        mode1_pinned_hz=241.642,
-        mode1_zeta=0.152516,
-        mode1_gain_mnpv=1.40014,
-        mode1_angle_deg=53.7606,
-        mode2_mass_ratio=0.0686063,
-        mode2_pinned_hz=339.88,
-        mode2_zeta=0.0366424,
-        mode2_gain_ratio=0.41693,
-        mode2_angle_deg=-4.64367,
-        friction=0.677023,
-    )
+    return multi_leg_hexapod(**HEXAPOD_COLLECTIVE_FIT)
 
 
 def quadruped() -> Robot:
@@ -85,19 +72,7 @@ def quadruped() -> Robot:
     at +25 %) and the same with ``--rng 10`` on the shipped dataset (bounds at 170 mm/s).
     Fit report: ``docs/calibration/fit_quadruped.md`` (J = 0.041).
     """
-    return multi_leg_quadruped(
-        mode1_mass_ratio=0.597746,
-        mode1_pinned_hz=236.304,
-        mode1_zeta=0.144901,
-        mode1_gain_mnpv=0.880088,
-        mode1_angle_deg=50.1873,
-        mode2_mass_ratio=0.0785565,
-        mode2_pinned_hz=363.63,
-        mode2_zeta=0.0227568,
-        mode2_gain_ratio=0.461541,
-        mode2_angle_deg=-5.08592,
-        friction=0.475958,
-    )
+    return multi_leg_quadruped(**QUADRUPED_COLLECTIVE_FIT)
 
 
 PRESETS: dict[str, Callable[[], Robot]] = {
