@@ -3,12 +3,22 @@
 The one source of each version's episode length (``EPISODE_STEPS``); the envs, the
 training and the evaluation read it from here. Importing this module imports nothing
 from the envs (entry points are strings, resolved by ``gymnasium.make``).
+
+``MilliGait-v1`` ends its episodes itself (goal reached, mission budget spent, or a
+tumble); its registered limit is only a safety net, longer than any budget a v1 task
+row can draw (a test checks this against ``milligym.envs.robot_tasks``).
 """
 
 from __future__ import annotations
 
 #: time limit of each registered id, in control periods (v0: 56 x 0.5 s = 28 s)
-EPISODE_STEPS = {"MilliGait-v0": 56}
+EPISODE_STEPS = {"MilliGait-v0": 56, "MilliGait-v1": 200}
+
+#: (single-env entry point, registration kwargs) of each id
+_ENTRY_POINTS = {
+    "MilliGait-v0": ("milligym.envs.milli_gait:MilliGaitEnv", {}),
+    "MilliGait-v1": ("milligym.envs.milli_gait_v1:MilliGaitV1Env", {"version": "v1"}),
+}
 
 
 def register_envs() -> None:
@@ -17,9 +27,11 @@ def register_envs() -> None:
 
     for env_id, steps in EPISODE_STEPS.items():
         if env_id not in registry:
+            entry_point, kwargs = _ENTRY_POINTS[env_id]
             register(
                 id=env_id,
-                entry_point="milligym.envs.milli_gait:MilliGaitEnv",
+                entry_point=entry_point,
                 vector_entry_point="milligym.envs.vector:MilliGaitVectorEnv",
                 max_episode_steps=steps,
+                kwargs=dict(kwargs),
             )

@@ -31,7 +31,11 @@ from milligym.physics.terrain import Surface, Terrain
 
 WOOD = Surface(cor=0.588, friction=0.27, name="wood")
 METAL = Surface(cor=0.70, friction=0.20, name="metal")
-SURFACES = {"wood": WOOD, "metal": METAL}
+#: a soft, grippy floor covering (felt, carpet): little rebound, high friction
+CARPET = Surface(cor=0.20, friction=1.0, name="carpet")
+#: a hard, grippy surface (rubber mat): the calibration CoR, high friction
+RUBBER = Surface(cor=0.588, friction=0.80, name="rubber")
+SURFACES = {"wood": WOOD, "metal": METAL, "carpet": CARPET, "rubber": RUBBER}
 
 
 @dataclass(frozen=True)
@@ -79,6 +83,30 @@ class Patch:
 
 
 @dataclass(frozen=True)
+class RoughStretch:
+    """Random height steps of standard deviation ``sd_m`` every ``step_m`` on
+    ``[start_m, start_m + length_m)`` (the rest of the course keeps its own roughness)."""
+
+    start_m: float
+    length_m: float
+    sd_m: float
+    step_m: float = 0.8e-3
+
+    def __post_init__(self) -> None:
+        check.non_negative("start_m", self.start_m, "m")
+        check.positive("length_m", self.length_m, "m")
+        check.in_range("sd_m", self.sd_m, 0.0, 1e-3, "m")
+        check.in_range("step_m", self.step_m, 1e-4, 0.05, "m")
+
+    @property
+    def end_m(self) -> float:
+        return self.start_m + self.length_m
+
+    def contains(self, y_m: float) -> bool:
+        return self.start_m <= y_m < self.end_m
+
+
+@dataclass(frozen=True)
 class Course:
     """A 1-D course (SI units, y from the robot's starting foot position).
 
@@ -92,6 +120,7 @@ class Course:
         roughness_m: standard deviation of random height steps (m); 0 = smooth.
         roughness_length_m: spacing of the roughness steps (m).
         length_m: how far the ground extends beyond the goal (m).
+        rough: rough stretches (:class:`RoughStretch`) on top of ``roughness_m``.
     """
 
     name: str = "custom"
@@ -102,11 +131,16 @@ class Course:
     roughness_m: float = 0.0
     roughness_length_m: float = 0.8e-3
     length_m: float = 0.05
+    rough: tuple[RoughStretch, ...] = ()
 
     def __post_init__(self) -> None:
         check.positive("goal_m", self.goal_m, "m")
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
         object.__setattr__(self, "patches", tuple(self.patches))
+        object.__setattr__(self, "rough", tuple(self.rough))
+        for stretch in self.rough:
+            if not isinstance(stretch, RoughStretch):
+                raise TypeError(f"rough must hold RoughStretch objects, got {stretch!r}")
         for obs in self.obstacles:
             if not isinstance(obs, Obstacle):
                 raise TypeError(f"obstacles must be Obstacle objects, got {obs!r}")
@@ -147,6 +181,16 @@ class Course:
             rough_cuts = (np.arange(1, n) * self.roughness_length_m).tolist()
             cuts.update(rough_cuts)
             rough = generator.normal(0.0, self.roughness_m, n)
+        stretch_heights = []
+        for stretch in self.rough:
+            # drawn after the course-wide roughness, so courses without stretches draw
+            # exactly what they drew before stretches existed
+            generator = rng if rng is not None else np.random.default_rng(0)
+            n_steps = max(1, int(math.ceil(stretch.length_m / stretch.step_m)))
+            edges = stretch.start_m + np.arange(n_steps + 1) * stretch.step_m
+            edges[-1] = stretch.end_m
+            cuts.update(float(e) for e in edges)
+            stretch_heights.append((edges, generator.normal(0.0, stretch.sd_m, n_steps)))
         starts = sorted(c for c in cuts if 0.0 <= c <= end)
         heights: list[float] = [0.0]
         index: list[int] = [0]
@@ -160,6 +204,10 @@ class Course:
                     h += obs.height_m
             if rough is not None and mid < end:
                 h += float(rough[min(int(mid / self.roughness_length_m), len(rough) - 1)])
+            for edges, steps in stretch_heights:
+                if edges[0] <= mid < edges[-1]:
+                    k_step = int(np.searchsorted(edges, mid, side="right")) - 1
+                    h += float(steps[min(max(k_step, 0), len(steps) - 1)])
             surf = base
             for patch in self.patches:
                 if patch.start_m <= mid < patch.start_m + patch.length_m:

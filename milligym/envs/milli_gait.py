@@ -9,6 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from milligym.envs.course import Course, RandomCourseSpec
+from milligym.envs.course_spec import CourseSpec
 from milligym.envs.task import GaitTask, TaskConfig
 from milligym.physics.robot import Robot
 
@@ -112,22 +113,26 @@ class MilliGaitEnv(gym.Env):
     def __init__(
         self,
         robot: str | Robot = "biped",
-        course: str | Course = "obstacles",
+        course: str | Course | None = None,
         *,
-        control_period_s: float = 0.5,
-        energy_weight: float = 0.5,
+        control_period_s: float | None = None,
+        energy_weight: float | None = None,
         progress_weight: float = 1.0,
         action_mode: str = "normalized",
         frequency_range_hz: tuple[float, float] = (1.0, 400.0),
         voltage_range_v: tuple[float, float] = (0.0, 200.0),
-        obs_mode: str = "blind",
+        obs_mode: str | None = None,
         history_length: int = 4,
-        sensor_noise: float = 0.0,
+        sensor_noise: float | None = None,
         fabrication_spread: float = 0.05,
         randomize: bool = False,
-        random_course_spec: RandomCourseSpec | None = None,
+        random_course_spec: RandomCourseSpec | CourseSpec | None = None,
         on_simulation_error: str = "raise",
         render_mode: str | None = None,
+        version: str = "v0",
+        distance_m: float | None = None,
+        budget_s: float | None = None,
+        budget_speed_mps: tuple[float, float] | None = None,
     ) -> None:
         super().__init__()
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -151,15 +156,24 @@ class MilliGaitEnv(gym.Env):
             randomize=randomize,
             random_course_spec=random_course_spec,
             on_simulation_error=on_simulation_error,
+            version=version,
+            distance_m=distance_m,
+            budget_s=budget_s,
+            budget_speed_mps=budget_speed_mps,
         )
         self.task = GaitTask(1, config, parallel=False)
         self.render_mode = render_mode
         low, high = self.task.action_bounds()
         self.action_space = spaces.Box(low, high, dtype=np.float32)
         self.observation_space = spaces.Box(self.task.obs_low, self.task.obs_high, dtype=np.float32)
-        self.metadata = {**self.metadata, "render_fps": _render_fps(control_period_s)}
+        self.metadata = {
+            **self.metadata,
+            "render_fps": _render_fps(self.task.config.control_period_s),
+        }
         self._renderer = None
         self._last_info: dict[str, Any] = {}
+        cfg = self.task.config
+        self._exposes_state = cfg.version == "v1" and cfg.obs_mode == "privileged"
 
     @property
     def config(self) -> TaskConfig:
@@ -179,9 +193,12 @@ class MilliGaitEnv(gym.Env):
         self.task.reset_lanes(np.array([0]), [self.np_random])
         self._last_info = {"distance_m": 0.0, "gait": "stand", "is_success": False}
         obs = self.task.last_obs[0].copy()
+        info = dict(self._last_info)
+        if self._exposes_state:
+            info["privileged_state"] = self.task.privileged_states()[0]
         if self.render_mode == "human":
             self.render()
-        return obs, dict(self._last_info)
+        return obs, info
 
     def step(self, action):
         out = self.task.step(
@@ -197,6 +214,8 @@ class MilliGaitEnv(gym.Env):
             if key not in ("obs", "reward", "terminated")
         }
         self._last_info = info
+        if self._exposes_state:
+            info = {**info, "privileged_state": self.task.privileged_states()[0]}
         if self.render_mode == "human":
             self.render()
         truncated = bool(out["simulation_failed"][0])  # on_simulation_error="truncate"

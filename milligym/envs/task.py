@@ -8,25 +8,49 @@ one call of the batched kernel, so a lane gives the same numbers in every flavou
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from milligym import _checks as check
 from milligym.envs.actions import ACTION_MODES, ActionMap
-from milligym.envs.course import Course, RandomCourseSpec, get_course, random_course
+from milligym.envs import sensing
+from milligym.envs.course import (
+    NAMED_COURSES,
+    Course,
+    RandomCourseSpec,
+    get_course,
+    random_course,
+)
+from milligym.envs.course_spec import CourseSpec, draw_course
+from milligym.envs.robot_tasks import RobotTask, robot_task
 from milligym.physics import gait as gaits
 from milligym.physics import kernels as K
-from milligym.physics.batch import BatchSimulator
+from milligym.physics.batch import BatchSimulator, LaneState
 from milligym.physics.metrics import cost_of_transport
 from milligym.physics.presets import get_robot
 from milligym.physics.robot import Robot
+from milligym.physics.terrain import Terrain
 from milligym.physics.tables import internal_dim
 from milligym.registration import EPISODE_STEPS
 
 ERROR_MODES = ("raise", "truncate")
 OBS_MODES = ("blind", "privileged")
+V1_OBS_MODES = sensing.V1_OBS_MODES
+VERSIONS = ("v0", "v1")
 DEFAULT_HORIZON_STEPS = EPISODE_STEPS["MilliGait-v0"]
+#: defaults that differ between the versions (v1: ``None`` = the robot's task row)
+V0_DEFAULTS = {
+    "course": "obstacles",
+    "control_period_s": 0.5,
+    "energy_weight": 0.5,
+    "obs_mode": "blind",
+    "sensor_noise": 0.0,
+}
+V1_DEFAULTS = {"course": "random", "obs_mode": "tracked", "sensor_noise": 1.0}
+#: options only v1 has
+V1_ONLY = ("distance_m", "budget_s", "budget_speed_mps")
 
 PRIVILEGED_FEATURES = (
     (
@@ -43,61 +67,124 @@ PRIVILEGED_FEATURES = (
 
 @dataclass(frozen=True)
 class TaskConfig:
-    """Everything that defines the task (see the env docstring for meanings and units)."""
+    """Everything that defines the task (see the env docstrings for meanings and units).
+
+    ``version`` picks the task: ``"v0"`` (``MilliGait-v0``) or ``"v1"`` (``MilliGait-v1``).
+    Fields left at ``None`` take the version's default (v1: the robot's row of
+    :data:`~milligym.envs.robot_tasks.ROBOT_TASKS`); :meth:`resolved` fills them in.
+    """
 
     robot: str | Robot = "biped"
-    course: str | Course = "obstacles"
-    control_period_s: float = 0.5
-    energy_weight: float = 0.5
+    course: str | Course | None = None
+    control_period_s: float | None = None
+    energy_weight: float | None = None
     progress_weight: float = 1.0
     action_mode: str = "normalized"
     frequency_range_hz: tuple[float, float] = (1.0, 400.0)
     voltage_range_v: tuple[float, float] = (0.0, 200.0)
-    obs_mode: str = "blind"
+    obs_mode: str | None = None
     history_length: int = 4
-    sensor_noise: float = 0.0
+    sensor_noise: float | None = None
     fabrication_spread: float = 0.05
     randomize: bool = False
-    random_course_spec: RandomCourseSpec | None = None
+    random_course_spec: RandomCourseSpec | CourseSpec | None = None
     on_simulation_error: str = "raise"
+    version: str = "v0"
+    distance_m: float | None = None
+    budget_s: float | None = None
+    budget_speed_mps: tuple[float, float] | None = None
 
     def resolved(self) -> TaskConfig:
+        version = check.choice("version", self.version, VERSIONS)
         robot = get_robot(self.robot)
-        if self.course != "random":
-            get_course(self.course)
-        check.in_range("control_period_s", self.control_period_s, 1e-3, 10.0, "s")
-        check.non_negative("energy_weight", self.energy_weight)
-        check.real_number("progress_weight", self.progress_weight)
-        check.choice("action_mode", self.action_mode, ACTION_MODES)
-        check.choice("obs_mode", self.obs_mode, OBS_MODES)
-        check.choice("on_simulation_error", self.on_simulation_error, ERROR_MODES)
-        f_lo, f_hi = _pair("frequency_range_hz", self.frequency_range_hz)
+        if version == "v0":
+            for name in V1_ONLY:
+                if getattr(self, name) is not None:
+                    raise ValueError(
+                        f"{name} is a MilliGait-v1 option (version='v1'); v0 has a fixed "
+                        f"course goal and time limit, got {name}={getattr(self, name)!r}"
+                    )
+            filled = {k: v for k, v in V0_DEFAULTS.items() if getattr(self, k) is None}
+            if self.random_course_spec is not None and not isinstance(
+                self.random_course_spec, RandomCourseSpec
+            ):
+                raise TypeError(
+                    "v0's random_course_spec must be a RandomCourseSpec, got "
+                    f"{self.random_course_spec!r}"
+                )
+        else:
+            row = robot_task(robot.name)
+            filled = {k: v for k, v in V1_DEFAULTS.items() if getattr(self, k) is None}
+            if self.control_period_s is None:
+                filled["control_period_s"] = row.control_period_s
+            if self.energy_weight is None:
+                filled["energy_weight"] = row.energy_weight
+            if self.budget_speed_mps is None:
+                filled["budget_speed_mps"] = row.budget_speed_mps
+            else:
+                lo, hi = _pair("budget_speed_mps", self.budget_speed_mps)
+                if not (0.0 < lo <= hi):
+                    raise ValueError(
+                        f"budget_speed_mps must satisfy 0 < low <= high (m/s), got "
+                        f"{self.budget_speed_mps!r}"
+                    )
+                filled["budget_speed_mps"] = (lo, hi)
+            if self.random_course_spec is None:
+                filled["random_course_spec"] = row.course
+            elif not isinstance(self.random_course_spec, CourseSpec):
+                raise TypeError(
+                    "v1's random_course_spec must be a milligym.envs.CourseSpec, got "
+                    f"{self.random_course_spec!r}"
+                )
+            if self.distance_m is not None:
+                check.in_range("distance_m", self.distance_m, 1e-3, 100.0, "m")
+            if self.budget_s is not None:
+                check.in_range("budget_s", self.budget_s, 1e-3, 1e5, "s")
+        cfg = replace(self, **filled)
+        if cfg.course != "random":
+            get_course(cfg.course)
+        check.in_range("control_period_s", cfg.control_period_s, 1e-3, 10.0, "s")
+        check.non_negative("energy_weight", cfg.energy_weight)
+        check.real_number("progress_weight", cfg.progress_weight)
+        check.choice("action_mode", cfg.action_mode, ACTION_MODES)
+        check.choice("obs_mode", cfg.obs_mode, OBS_MODES if version == "v0" else V1_OBS_MODES)
+        check.choice("on_simulation_error", cfg.on_simulation_error, ERROR_MODES)
+        f_lo, f_hi = _pair("frequency_range_hz", cfg.frequency_range_hz)
         if not (0.0 < f_lo < f_hi <= 1e5):
             raise ValueError(
                 f"frequency_range_hz must satisfy 0 < low < high <= 1e5 Hz, "
-                f"got {self.frequency_range_hz!r}"
+                f"got {cfg.frequency_range_hz!r}"
             )
-        v_lo, v_hi = _pair("voltage_range_v", self.voltage_range_v)
+        v_lo, v_hi = _pair("voltage_range_v", cfg.voltage_range_v)
         if not (0.0 <= v_lo < v_hi):
             raise ValueError(
-                f"voltage_range_v must satisfy 0 <= low < high, got {self.voltage_range_v!r}"
+                f"voltage_range_v must satisfy 0 <= low < high, got {cfg.voltage_range_v!r}"
             )
         if v_hi > robot.max_voltage_v:
             raise ValueError(
                 f"voltage_range_v high end {v_hi:g} V exceeds robot "
                 f"{robot.name!r}'s limit of {robot.max_voltage_v:g} V"
             )
-        check.integer("history_length", self.history_length, 0, 64)
-        check.in_range("sensor_noise", self.sensor_noise, 0.0, 10.0)
-        check.in_range("fabrication_spread", self.fabrication_spread, 0.0, 0.3)
-        if not isinstance(self.randomize, bool):
-            raise TypeError(f"randomize must be a bool, got {self.randomize!r}")
+        check.integer("history_length", cfg.history_length, 0, 64)
+        check.in_range("sensor_noise", cfg.sensor_noise, 0.0, 10.0)
+        check.in_range("fabrication_spread", cfg.fabrication_spread, 0.0, 0.3)
+        if not isinstance(cfg.randomize, bool):
+            raise TypeError(f"randomize must be a bool, got {cfg.randomize!r}")
         return replace(
-            self, robot=robot, frequency_range_hz=(f_lo, f_hi), voltage_range_v=(v_lo, v_hi)
+            cfg, robot=robot, frequency_range_hz=(f_lo, f_hi), voltage_range_v=(v_lo, v_hi)
         )
 
     @property
+    def task_row(self) -> RobotTask:
+        """The v1 task row of the robot (v1 only)."""
+        return robot_task(get_robot(self.robot).name)
+
+    @property
     def obs_names(self) -> tuple[str, ...]:
+        if self.version == "v1":
+            mode = self.obs_mode or V1_DEFAULTS["obs_mode"]
+            table = sensing.feature_table(mode, self.history_length, 1.0, 1.0, 1.0, 1.0)
+            return tuple(f.name for f in table)
         names = ["progress_mm", "speed_mmps"]
         names += [f"progress_lag{k}_mm" for k in range(1, self.history_length + 1)]
         names += [
@@ -108,9 +195,28 @@ class TaskConfig:
             "prev_voltage",
             "elapsed_s",
         ]
-        if self.obs_mode == "privileged":
+        if (self.obs_mode or V0_DEFAULTS["obs_mode"]) == "privileged":
             names += [name for name, _, _ in PRIVILEGED_FEATURES]
         return tuple(names)
+
+
+@dataclass(frozen=True)
+class LaneSnapshot:
+    """Everything a planning oracle may know about one v1 lane (``obs_mode="privileged"``:
+    ``info["privileged_state"]``): the simulator state, the realised robot, the terrain
+    and course, and the mission bookkeeping (SI units; positions are absolute y)."""
+
+    episode: int
+    state: LaneState
+    robot: Robot
+    terrain: Terrain
+    course: Course
+    start_y_m: float
+    goal_y_m: float
+    steps: int
+    budget_steps: int
+    control_period_s: float
+    energy_j: float
 
 
 def _pair(name: str, value: object) -> tuple[float, float]:
@@ -157,22 +263,33 @@ class GaitTask:
         self.config = config.resolved()
         self.n_lanes = check.integer("num_envs", n_lanes, 1, 1_000_000)
         cfg = self.config
+        self.v1 = cfg.version == "v1"
         self.actions = ActionMap.of(cfg)
         self.robot: Robot = cfg.robot
         self.fixed_course = get_course(cfg.course)
+        if self.v1 and isinstance(cfg.course, str) and cfg.course in NAMED_COURSES:
+            # v1's named courses are made of the robot's own calibrated surface
+            self.fixed_course = replace(self.fixed_course, base_surface=None)
         probe_rng = np.random.default_rng(0)
-        probe = self.fixed_course or random_course(probe_rng, cfg.random_course_spec)
+        if self.v1:
+            probe = self.fixed_course or draw_course(probe_rng, cfg.random_course_spec)
+        else:
+            probe = self.fixed_course or random_course(probe_rng, cfg.random_course_spec)
         probe_terrain = probe.terrain(self.robot.surface, probe_rng)
         max_segments = probe_terrain.n_segments * 2 + 16
-        if self.fixed_course is None:
+        if self.fixed_course is None and self.v1:
+            max_segments = max(max_segments, cfg.random_course_spec.max_segments() + 16)
+        elif self.fixed_course is None:
             spec = cfg.random_course_spec or RandomCourseSpec()
             end = spec.goal_m[1] + 0.05
             max_segments = max(max_segments, int(end / 0.8e-3) + 64)
+        self.max_segments = max_segments
+        self.max_surfaces = 6 if self.v1 else 4
         self.sim = BatchSimulator(
             [self.robot] * self.n_lanes,
             [probe_terrain] * self.n_lanes,
             parallel=parallel,
-            max_surfaces=4,
+            max_surfaces=self.max_surfaces,
             max_segments=max_segments,
             max_dim=internal_dim(self.robot),
         )
@@ -185,10 +302,24 @@ class GaitTask:
         self.start_y = np.zeros(n)
         self.goal_y = np.zeros(n)
         self.energy_total = np.zeros(n)
-        self.last_obs = np.zeros((n, len(cfg.obs_names)), dtype=np.float32)
+        # v1 mission bookkeeping: budget, the camera's last reading, episode counters
+        self.budget_steps = np.zeros(n, dtype=np.int64)
+        self.prev_y = np.zeros(n)
+        self.camera_mm = np.zeros(n)
+        self._last_moved = np.zeros(n)
+        self.episodes = np.zeros(n, dtype=np.int64)
         self._period = np.full(n, cfg.control_period_s)
         self.error_count = 0
-        self.obs_low, self.obs_high = self._obs_bounds()
+        if self.v1:
+            self.features = self._feature_table()
+            self.last_obs = np.zeros((n, len(self.features)), dtype=np.float32)
+            self.obs_low = np.array([f.low for f in self.features], dtype=np.float32)
+            self.obs_high = np.array([f.high for f in self.features], dtype=np.float32)
+            self._noise_sd = cfg.sensor_noise * np.array([f.noise_sd for f in self.features])
+            self._col = {f.name: k for k, f in enumerate(self.features)}
+        else:
+            self.last_obs = np.zeros((n, len(cfg.obs_names)), dtype=np.float32)
+            self.obs_low, self.obs_high = self._obs_bounds()
 
     # ------------------------------------------------------------------ spaces
     def _obs_bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -206,6 +337,36 @@ class GaitTask:
             low += [0.0, -50.0, 0.0, 0.0, -1000.0]
             high += [200.0, 50.0, 1.0, 5.0, 1000.0]
         return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
+
+    def _max_energy_mj(self) -> float:
+        """Largest charging energy of one period (mJ): every switch at full swing."""
+        cfg = self.config
+        e_max = 1e3 * self.robot.switch_energy_j(
+            -self.robot.max_voltage_v, self.robot.max_voltage_v
+        )
+        return e_max * (2.0 * cfg.frequency_range_hz[1] * cfg.control_period_s + 2.0)
+
+    def _feature_table(self) -> tuple[sensing.Feature, ...]:
+        cfg = self.config
+        if cfg.distance_m is not None:
+            distance = cfg.distance_m
+        elif self.fixed_course is not None:
+            distance = self.fixed_course.goal_m
+        else:
+            distance = cfg.random_course_spec.goal_m[1]
+        if cfg.budget_s is not None:
+            budget = cfg.budget_s
+        else:
+            budget = distance / cfg.budget_speed_mps[0]
+        budget = 2.0 * (math.ceil(budget / cfg.control_period_s) + 1) * cfg.control_period_s
+        return sensing.feature_table(
+            cfg.obs_mode,
+            cfg.history_length,
+            2.0 * distance * 1e3,
+            budget,
+            self._max_energy_mj(),
+            1000.0 * cfg.control_period_s,  # at most 1 m/s of progress (mm per period)
+        )
 
     def action_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         return self.actions.bounds()
@@ -242,6 +403,9 @@ class GaitTask:
     # ------------------------------------------------------------------ episodes
     def reset_lanes(self, lanes: np.ndarray, rngs: list[np.random.Generator]) -> None:
         """Start new episodes on ``lanes``, drawing from one generator per lane."""
+        if self.v1:
+            self._reset_v1(lanes, rngs)
+            return
         cfg = self.config
         for lane, rng in zip(lanes, rngs):
             lane = int(lane)
@@ -281,6 +445,8 @@ class GaitTask:
         Inactive lanes (about to be reset by a vector env) are not advanced, draw no
         random numbers and keep their bookkeeping; their outputs are meaningless.
         """
+        if self.v1:
+            return self._step_v1(actions, rngs, active)
         cfg = self.config
         clipped, was_clipped = self.check_actions(actions)
         act = np.ones(self.n_lanes, dtype=bool) if active is None else np.asarray(active, bool)
@@ -421,3 +587,265 @@ class GaitTask:
             mu = min(surface.friction, 5.0)
             rows.append([dist, height, surface.cor, mu, (self.goal_y[lane] - com_y[lane]) * 1e3])
         return np.array(rows)
+
+    # ------------------------------------------------------------------ v1
+    def _reset_v1(self, lanes: np.ndarray, rngs: list[np.random.Generator]) -> None:
+        cfg = self.config
+        period = cfg.control_period_s
+        distances = {}
+        for lane, rng in zip(lanes, rngs):
+            lane = int(lane)
+            course = self.fixed_course or draw_course(rng, cfg.random_course_spec)
+            robot = self.robot
+            if cfg.fabrication_spread > 0.0:
+                robot = robot.with_spread(rng, sd=cfg.fabrication_spread)
+            if cfg.randomize:
+                robot = randomized_robot(robot, rng)
+                course = randomized_course(course, self.robot, rng)
+            terrain = course.terrain(robot.surface, rng)
+            distance = course.goal_m if cfg.distance_m is None else cfg.distance_m
+            if cfg.budget_s is None:
+                # the mission's required mean speed D / T, drawn from the robot's range
+                speed = rng.uniform(*cfg.budget_speed_mps)
+                budget = distance / speed
+            else:
+                budget = cfg.budget_s
+            self.budget_steps[lane] = max(1, math.ceil(budget / period - 1e-9))
+            self.sim.set_lane(lane, robot=robot, terrain=terrain)
+            self.courses[lane] = course
+            self.lane_robots[lane] = robot
+            distances[lane] = distance
+        self.sim.reset(lanes)
+        idx = np.asarray(lanes, dtype=np.int64)
+        self.history[idx] = 0.0
+        self.prev_action[idx] = self.to_normalized(
+            cfg.frequency_range_hz[0], cfg.voltage_range_v[0]
+        )
+        self.steps[idx] = 0
+        self.energy_total[idx] = 0.0
+        self.start_y[idx] = self.sim.com_position_m()[idx, 0]
+        self.goal_y[idx] = [self.start_y[i] + distances[int(i)] for i in idx]
+        self.prev_y[idx] = self.start_y[idx]
+        self.episodes[idx] += 1
+        self.last_obs[idx] = self._observe_v1(
+            idx, np.zeros((len(idx), K.NSTAT)), rngs, self.start_y[idx], first=True
+        )
+
+    def _step_v1(self, actions, rngs, active) -> dict[str, np.ndarray]:
+        cfg = self.config
+        clipped, was_clipped = self.check_actions(actions)
+        act = np.ones(self.n_lanes, dtype=bool) if active is None else np.asarray(active, bool)
+        if cfg.action_mode == "physical":
+            freq, volt = clipped[:, 0].copy(), clipped[:, 1].copy()
+            normalized = self.to_normalized(freq, volt)
+        else:
+            freq, volt = self.to_physical(clipped)
+            normalized = clipped
+        strict = cfg.on_simulation_error == "raise"
+        stats = self.sim.advance(
+            freq, volt, np.where(act, self._period, 0.0), check_inputs=False, check=strict
+        )
+        failed = self.sim.status != K.OK
+        errors = np.full(self.n_lanes, "", dtype=object)
+        if failed.any():
+            stats[failed] = 0.0
+            stats[failed, K.S_DURATION] = cfg.control_period_s
+            self.error_count += int(failed.sum())
+            for k in np.flatnonzero(failed):
+                errors[k] = self.sim.error_message(int(k))
+        y_before = self.prev_y.copy()
+        y = np.where(failed, y_before, self.sim.com_position_m()[:, 0])
+        progress = np.where(act, stats[:, K.S_PROGRESS], 0.0)
+        energy = np.where(act, stats[:, K.S_ENERGY], 0.0)
+        self.steps += act
+        self.energy_total += energy
+        lanes = np.flatnonzero(act)
+        self.prev_action[lanes] = normalized[lanes]
+        # progress is rewarded up to the goal line only (no credit for overshooting it)
+        capped = np.minimum(y, self.goal_y)
+        reward_progress = np.where(
+            act, cfg.progress_weight * (capped - np.minimum(y_before, self.goal_y)) * 1e3, 0.0
+        )
+        reward_energy = -cfg.energy_weight * energy * 1e3
+        arrived = (y >= self.goal_y) & act
+        tumbled = self.sim.tumbled() & act & ~arrived
+        late = (self.steps >= self.budget_steps) & act & ~arrived & ~tumbled
+        mission_failed = tumbled | late
+        # a failed mission is worth nothing: the progress rewarded so far is taken back
+        # (the progress reward is potential-based shaping of "D on arrival"; see docs)
+        reward_mission = np.where(
+            mission_failed, -cfg.progress_weight * (capped - self.start_y) * 1e3, 0.0
+        )
+        obs = self.last_obs.copy()
+        obs[lanes] = self._observe_v1(
+            lanes, stats[lanes], [rngs[k] for k in lanes], y_before[lanes]
+        )
+        self.last_obs[:] = obs
+        self.prev_y[lanes] = y[lanes]
+        masses = np.array([r.mass_kg for r in self.lane_robots])
+        gravity = np.array([r.gravity_mps2 for r in self.lane_robots])
+        codes = gaits.classify(stats)
+        period = cfg.control_period_s
+        return {
+            "obs": obs,
+            "reward": reward_progress + reward_energy + reward_mission,
+            "terminated": arrived | mission_failed,
+            "reward_progress": reward_progress,
+            "reward_energy": reward_energy,
+            "reward_mission": reward_mission,
+            "progress_m": progress,
+            "energy_j": energy,
+            "cost_of_transport": cost_of_transport(
+                masses, gravity, progress / self._period, energy / self._period
+            ),
+            "gait": np.array([gaits.GAITS[c] for c in codes], dtype=object),
+            "frequency_hz": freq,
+            "voltage_v": volt,
+            "action_clipped": was_clipped,
+            "distance_m": y - self.start_y,
+            "mission_distance_m": self.goal_y - self.start_y,
+            "budget_s": self.budget_steps * period,
+            "remaining_s": (self.budget_steps - self.steps) * period,
+            "face_hits": stats[:, K.S_FACE_HITS].astype(np.int64),
+            "episode_energy_j": self.energy_total.copy(),
+            "is_success": arrived.copy(),
+            "deadline_missed": late,
+            "tumbled": tumbled,
+            "simulation_failed": failed.copy(),
+            "simulation_error": errors,
+        }
+
+    def _observe_v1(
+        self,
+        lanes: np.ndarray,
+        stats: np.ndarray,
+        rngs: list[np.random.Generator],
+        y_start_m: np.ndarray,
+        first: bool = False,
+    ) -> np.ndarray:
+        """v1 observations of ``lanes`` after a period whose statistics are ``stats`` and
+        which started with the CoM at ``y_start_m`` (what the camera reports now)."""
+        cfg = self.config
+        lanes = np.asarray(lanes, dtype=np.int64)
+        n = lanes.size
+        if n == 0:
+            return np.zeros((0, len(self.features)), dtype=np.float32)
+        period = cfg.control_period_s
+        noisy = cfg.sensor_noise > 0.0
+        cols: dict[str, np.ndarray] = {
+            "goal_distance_mm": (self.goal_y[lanes] - self.start_y[lanes]) * 1e3,
+            "budget_s": self.budget_steps[lanes] * period,
+            "elapsed_s": self.steps[lanes] * period,
+            "remaining_s": (self.budget_steps[lanes] - self.steps[lanes]) * period,
+            "energy_mj": stats[:, K.S_ENERGY] * 1e3,
+            "episode_energy_mj": self.energy_total[lanes] * 1e3,
+            "prev_frequency": self.prev_action[lanes, 0],
+            "prev_voltage": self.prev_action[lanes, 1],
+        }
+        noise = np.zeros((n, len(self.features)))
+        if cfg.obs_mode == "onboard":
+            sensed = sensing.self_sensing(stats)
+            for k, feature in enumerate(sensing.SELF_SENSING):
+                cols[feature.name] = sensed[:, k]
+            if noisy:
+                noise = np.stack([rng.standard_normal(len(self.features)) for rng in rngs])
+                noise *= self._noise_sd
+        else:
+            # the camera reports the frame of one period ago: the position at the start
+            # of the period just simulated, with centroid-tracking noise
+            reading = (y_start_m - self.start_y[lanes]) * 1e3
+            if noisy:
+                reading = reading + sensing.CAMERA_SD_MM * cfg.sensor_noise * np.array(
+                    [rng.standard_normal() for rng in rngs]
+                )
+            moved = np.zeros(n) if first else reading - self.camera_mm[lanes]
+            self.camera_mm[lanes] = reading
+            h = cfg.history_length
+            if not first and h:
+                self.history[lanes, 1:] = self.history[lanes, :-1]
+                self.history[lanes, 0] = self._last_moved[lanes]
+            self._last_moved[lanes] = moved
+            cols["camera_position_mm"] = reading
+            cols["camera_to_goal_mm"] = cols["goal_distance_mm"] - reading
+            cols["camera_progress_mm"] = moved
+            for k in range(h):
+                cols[f"camera_progress_lag{k + 1}_mm"] = self.history[lanes, k]
+            if cfg.obs_mode == "privileged":
+                cols.update(self._privileged_v1(lanes, stats))
+        obs = np.stack([cols[f.name] for f in self.features], axis=1) + noise
+        return np.clip(obs, self.obs_low, self.obs_high).astype(np.float32)
+
+    def _privileged_v1(self, lanes: np.ndarray, stats: np.ndarray) -> dict[str, np.ndarray]:
+        cap = sensing.AHEAD_CAP_MM
+        rows = []
+        com_y = self.sim.com_position_m()[:, 0]
+        nominal = self.robot
+        for lane in lanes:
+            lane = int(lane)
+            course = self.courses[lane]
+            foot_y, _ = self.sim.foot_position_m(lane)
+            rel = foot_y - self.start_y[lane]
+            barrier = course.next_obstacle(rel)
+            here = [r for r in course.rough if r.contains(rel)]
+            ahead = sorted((r for r in course.rough if r.start_m > rel), key=lambda r: r.start_m)
+            surface = self.sim.surface_under_foot(lane)
+            robot = self.lane_robots[lane]
+            rows.append(
+                [
+                    (com_y[lane] - self.start_y[lane]) * 1e3,
+                    cap if barrier is None else min(cap, (barrier.position_m - rel) * 1e3),
+                    0.0 if barrier is None else barrier.height_m * 1e3,
+                    here[0].sd_m * 1e6 if here else 0.0,
+                    min(cap, (here[0].end_m - rel) * 1e3) if here else 0.0,
+                    min(cap, (ahead[0].start_m - rel) * 1e3) if ahead else cap,
+                    ahead[0].sd_m * 1e6 if ahead else 0.0,
+                    min(cap, ahead[0].length_m * 1e3) if ahead else 0.0,
+                    surface.cor,
+                    min(surface.friction, 5.0),
+                    robot.mass_kg / nominal.mass_kg,
+                    robot.modes[0].gain_npv / nominal.modes[0].gain_npv,
+                    robot.modes[0].stiffness_npm / nominal.modes[0].stiffness_npm,
+                    robot.modes[0].damping_nspm / nominal.modes[0].damping_nspm,
+                ]
+            )
+        arr = np.array(rows)
+        names = (
+            "true_position_mm",
+            "barrier_distance_mm",
+            "barrier_height_mm",
+            "rough_here_sd_um",
+            "rough_left_mm",
+            "rough_distance_mm",
+            "rough_next_sd_um",
+            "rough_next_length_mm",
+            "surface_cor",
+            "surface_friction",
+            "robot_mass_ratio",
+            "robot_gain_ratio",
+            "robot_stiffness_ratio",
+            "robot_damping_ratio",
+        )
+        out = {name: arr[:, k] for k, name in enumerate(names)}
+        out["true_progress_mm"] = stats[:, K.S_PROGRESS] * 1e3
+        return out
+
+    def privileged_states(self, lanes: np.ndarray | None = None) -> np.ndarray:
+        """:class:`LaneSnapshot` of each lane (object array), for planning oracles."""
+        idx = np.arange(self.n_lanes) if lanes is None else np.asarray(lanes, dtype=np.int64)
+        out = np.empty(len(idx), dtype=object)
+        for k, lane in enumerate(idx):
+            lane = int(lane)
+            out[k] = LaneSnapshot(
+                episode=int(self.episodes[lane]),
+                state=self.sim.snapshot(lane),
+                robot=self.lane_robots[lane],
+                terrain=self.sim.terrains[lane],
+                course=self.courses[lane],
+                start_y_m=float(self.start_y[lane]),
+                goal_y_m=float(self.goal_y[lane]),
+                steps=int(self.steps[lane]),
+                budget_steps=int(self.budget_steps[lane]),
+                control_period_s=float(self.config.control_period_s),
+                energy_j=float(self.energy_total[lane]),
+            )
+        return out

@@ -17,7 +17,11 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from milligym.envs.milli_gait import _render_fps
-from milligym.envs.task import DEFAULT_HORIZON_STEPS, GaitTask, TaskConfig
+from milligym.envs.task import GaitTask, TaskConfig
+from milligym.registration import EPISODE_STEPS
+
+#: ``max_episode_steps`` default: the registered time limit of the config's version
+VERSION_LIMIT = "version"
 
 
 def lane_seeds(seed: int | list[int | None] | None, n: int) -> list[int | None]:
@@ -36,9 +40,11 @@ class MilliGaitVectorEnv(VectorEnv):
     """``num_envs`` lanes of :class:`~milligym.envs.MilliGaitEnv` in one batched kernel.
 
     Accepts every keyword argument of the single env, plus ``num_envs`` and
-    ``max_episode_steps`` (the time limit in control periods; default
-    ``DEFAULT_HORIZON_STEPS``, v0's 56). ``infos`` are
-    dict-of-arrays with ``_key`` masks, as Gymnasium vector envs return them.
+    ``max_episode_steps`` (the time limit in control periods; default: the registered
+    limit of the ``version``, v0's 56). ``infos`` are dict-of-arrays with ``_key`` masks,
+    as Gymnasium vector envs return them; v1 with ``obs_mode="privileged"`` adds
+    ``infos["privileged_state"]`` (one :class:`~milligym.envs.task.LaneSnapshot` per lane,
+    after this step's resets) for planning oracles.
     """
 
     metadata = {
@@ -50,7 +56,7 @@ class MilliGaitVectorEnv(VectorEnv):
     def __init__(
         self,
         num_envs: int = 1,
-        max_episode_steps: int | None = DEFAULT_HORIZON_STEPS,
+        max_episode_steps: int | None | str = VERSION_LIMIT,
         render_mode: str | None = None,
         parallel: bool = True,
         **env_kwargs: Any,
@@ -58,6 +64,8 @@ class MilliGaitVectorEnv(VectorEnv):
         config = TaskConfig(**env_kwargs)
         self.task = GaitTask(num_envs, config, parallel=parallel)
         self.num_envs = self.task.n_lanes
+        if max_episode_steps == VERSION_LIMIT:
+            max_episode_steps = EPISODE_STEPS[f"MilliGait-{self.task.config.version}"]
         if max_episode_steps is not None and (
             isinstance(max_episode_steps, bool)
             or int(max_episode_steps) != max_episode_steps
@@ -87,6 +95,8 @@ class MilliGaitVectorEnv(VectorEnv):
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._renderer = None
         self._last_infos: dict[str, Any] = {}
+        cfg = self.task.config
+        self._exposes_state = cfg.version == "v1" and cfg.obs_mode == "privileged"
 
     @property
     def config(self) -> TaskConfig:
@@ -103,7 +113,11 @@ class MilliGaitVectorEnv(VectorEnv):
         lanes = np.arange(self.num_envs)
         self.task.reset_lanes(lanes, self._rngs)
         self._autoreset[:] = False
-        return self.task.last_obs.copy(), {}
+        infos: dict[str, Any] = {}
+        if self._exposes_state:
+            infos["privileged_state"] = self.task.privileged_states()
+            infos["_privileged_state"] = np.ones(self.num_envs, dtype=bool)
+        return self.task.last_obs.copy(), infos
 
     def step(self, actions):
         resetting = self._autoreset.copy()
@@ -121,6 +135,9 @@ class MilliGaitVectorEnv(VectorEnv):
                 continue
             infos[key] = values
             infos["_" + key] = stepped.copy()
+        if self._exposes_state:
+            infos["privileged_state"] = self.task.privileged_states()
+            infos["_privileged_state"] = np.ones(self.num_envs, dtype=bool)
         self._last_infos = infos
         self._autoreset = terminated | truncated
         return obs, rewards, terminated, truncated, infos

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 
@@ -132,6 +133,15 @@ def lane_state(x: np.ndarray, ix: np.ndarray, lane: int) -> dict[str, object]:
         "segment": int(ix[lane, K.I_SEG]),
         "drive_v": float(x[lane, K.X_VCMD]),
     }
+
+
+class LaneState(NamedTuple):
+    """One lane's dynamic state (:meth:`BatchSimulator.snapshot`): the kernel's float and
+    int state rows and the foot position of the last reset (m)."""
+
+    x: np.ndarray
+    ix: np.ndarray
+    foot_y_m: float
 
 
 class BatchSimulator:
@@ -269,6 +279,47 @@ class BatchSimulator:
         """The :class:`Surface` of the terrain segment lane ``lane``'s foot is over."""
         terrain = self.terrains[lane]
         return terrain.surfaces[terrain.surface_index[int(self.ix[lane, K.I_SEG])]]
+
+    def tumbled(self) -> np.ndarray:
+        """Whether each lane's robot has tumbled (flipped over), ``(N,)`` bool (a copy).
+
+        The lumped symmetric model has no body pitch, so none of its robots can tumble:
+        all ``False``. A kernel with body rotation reports the truth here, and the task
+        ends an episode on it.
+        """
+        return np.zeros(self.n_lanes, dtype=bool)
+
+    # ------------------------------------------------------------------ state copies
+    def snapshot(self, lane: int) -> LaneState:
+        """The dynamic state of lane ``lane`` (a copy): restoring it into a lane with the
+        same robot and terrain continues the trajectory bit for bit."""
+        return LaneState(
+            x=self.x[lane].copy(), ix=self.ix[lane].copy(), foot_y_m=float(self._foot_y[lane])
+        )
+
+    def restore(self, lanes: Sequence[int] | np.ndarray | int, state: LaneState) -> None:
+        """Write ``state`` (from :meth:`snapshot`) into ``lanes``; their robot and terrain
+        stay as set (give them the snapshot's with :meth:`set_lane` or
+        :meth:`copy_lane`)."""
+        idx = np.atleast_1d(np.asarray(lanes, dtype=np.int64))
+        if state.x.shape != (K.NX,) or state.ix.shape != (K.NI,):
+            raise ValueError(
+                f"state must hold x of shape ({K.NX},) and ix of shape ({K.NI},), got "
+                f"{state.x.shape} and {state.ix.shape}"
+            )
+        self.x[idx] = state.x
+        self.ix[idx] = state.ix
+        self._foot_y[idx] = state.foot_y_m
+
+    def copy_lane(self, source: int, lanes: Sequence[int] | np.ndarray) -> None:
+        """Give ``lanes`` the robot and terrain of lane ``source`` (table rows copied, no
+        recomputation); their states are not touched."""
+        idx = np.atleast_1d(np.asarray(lanes, dtype=np.int64))
+        for table in (*self._tables, *self._ground):
+            table[idx] = table[source]
+        for lane in idx:
+            self.robots[int(lane)] = self.robots[source]
+            self.terrains[int(lane)] = self.terrains[source]
 
     def check_drive(
         self, frequency_hz: np.ndarray, voltage_v: np.ndarray, duration_s: np.ndarray

@@ -1,0 +1,143 @@
+"""The ``MilliGait-v1`` task of each robot: one table row per robot, every tuned number here.
+
+Each :class:`RobotTask` holds the numbers that make v1 a switching task *for that robot*,
+with the measurement that produced them (``source``); ``docs/environment.md`` shows the
+tables. When the presets change (the sagittal multi-module physics and the recalibration
+to the paper's envelopes), rerun the commands in ``source`` and update the row: nothing
+else in the package holds a tuned task number. Derived quantities (the energy weight, the
+registered time limit) are computed from the row, never stored beside it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from milligym import _checks as check
+from milligym.envs.course_spec import CourseSpec
+
+#: share of a millimetre's value the fastest drive may spend on energy (see energy_weight)
+ENERGY_VALUE_FRACTION = 0.5
+
+
+@dataclass(frozen=True)
+class RobotTask:
+    """One robot's v1 task (SI units).
+
+    Attributes:
+        robot: preset name.
+        control_period_s: length of a control period (s).
+        course: the random course distribution (:class:`CourseSpec`).
+        budget_speed_mps: the mission's required mean speed D / T is drawn uniformly from
+            this range (m/s); the budget T is D over that speed, rounded up to whole
+            control periods.
+        fastest_energy_per_m_j: charging energy per metre (J/m = mJ/mm) of the robot's
+            fastest flat-ground drive at its voltage limit (measured; see ``source``).
+        source: the commands and measurements behind the numbers.
+    """
+
+    robot: str
+    control_period_s: float
+    course: CourseSpec
+    budget_speed_mps: tuple[float, float]
+    fastest_energy_per_m_j: float
+    source: str
+
+    def __post_init__(self) -> None:
+        check.in_range("control_period_s", self.control_period_s, 1e-3, 10.0, "s")
+        lo, hi = self.budget_speed_mps
+        check.positive("budget_speed_mps[0]", lo, "m/s")
+        if not hi >= lo:
+            raise ValueError(f"budget_speed_mps must satisfy low <= high, got {(lo, hi)!r}")
+        check.positive("fastest_energy_per_m_j", self.fastest_energy_per_m_j, "J/m")
+
+    @property
+    def energy_weight(self) -> float:
+        """Reward per mJ: ``ENERGY_VALUE_FRACTION`` / (fastest drive's mJ per mm).
+
+        Progress is worth 1 per mm; at this weight the fastest, most expensive drive
+        still keeps half of each millimetre's value, so arriving is always worth its
+        energy, while the cheap drives (3-5x cheaper per mm) keep 80-90 %: energy is a
+        real share of the return without ever making the mission not worth doing.
+        """
+        return ENERGY_VALUE_FRACTION / self.fastest_energy_per_m_j
+
+    def max_budget_s(self) -> float:
+        """The longest budget a drawn mission can have (s, whole periods)."""
+        longest = self.course.goal_m[1] / self.budget_speed_mps[0]
+        return math.ceil(longest / self.control_period_s - 1e-9) * self.control_period_s
+
+
+ROBOT_TASKS: dict[str, RobotTask] = {
+    "biped": RobotTask(
+        robot="biped",
+        control_period_s=0.5,
+        course=CourseSpec(
+            goal_m=(0.30, 0.45),
+            barriers=(0, 3),
+            barrier_height_m=(0.3e-3, 1.3e-3),
+            barrier_width_m=(1e-3, 3e-3),
+            rough_stretches=(0, 2),
+            rough_length_m=(0.03, 0.06),
+            rough_sd_m=(30e-6, 100e-6),
+            patches=(0, 2),
+            patch_length_m=(0.02, 0.04),
+            patch_surfaces=("metal", "carpet", "rubber"),
+            min_gap_m=0.005,
+        ),
+        budget_speed_mps=(0.012, 0.045),
+        fastest_energy_per_m_j=1.13,
+        source="provisional",
+    ),
+    "quadruped": RobotTask(
+        robot="quadruped",
+        control_period_s=0.5,
+        course=CourseSpec(
+            goal_m=(0.70, 1.10),
+            barriers=(0, 3),
+            barrier_height_m=(0.3e-3, 0.9e-3),
+            barrier_width_m=(1e-3, 3e-3),
+            rough_stretches=(0, 2),
+            rough_length_m=(0.08, 0.15),
+            rough_sd_m=(30e-6, 100e-6),
+            patches=(0, 2),
+            patch_length_m=(0.05, 0.10),
+            patch_surfaces=("metal", "carpet", "rubber"),
+        ),
+        budget_speed_mps=(0.035, 0.15),
+        fastest_energy_per_m_j=1.36,
+        source="provisional",
+    ),
+    "hexapod": RobotTask(
+        robot="hexapod",
+        control_period_s=0.5,
+        course=CourseSpec(
+            goal_m=(0.70, 1.10),
+            barriers=(0, 3),
+            barrier_height_m=(0.3e-3, 0.9e-3),
+            barrier_width_m=(1e-3, 3e-3),
+            rough_stretches=(0, 2),
+            rough_length_m=(0.08, 0.15),
+            rough_sd_m=(30e-6, 100e-6),
+            patches=(0, 2),
+            patch_length_m=(0.05, 0.10),
+            patch_surfaces=("metal", "carpet", "rubber"),
+        ),
+        budget_speed_mps=(0.045, 0.19),
+        fastest_energy_per_m_j=2.27,
+        source="provisional",
+    ),
+}
+
+V1_ROBOTS = tuple(ROBOT_TASKS)
+
+
+def robot_task(robot: str) -> RobotTask:
+    """The v1 task row of a preset (``ValueError`` naming the allowed robots otherwise)."""
+    if not isinstance(robot, str) or robot not in ROBOT_TASKS:
+        raise ValueError(
+            f"MilliGait-v1 has task configurations for robots {', '.join(V1_ROBOTS)}; got "
+            f"{robot!r} (a custom Robot object uses the row of its preset name: pass "
+            "robot_task= to choose one)"
+        )
+    return ROBOT_TASKS[robot]
