@@ -58,7 +58,16 @@ class NaiveSwitcher(Policy):
         self.threshold_mm = threshold * run_speed_mps * 1e3 * self.window_steps * period
         self._run_action = self.action_for(*self.run)
         self._hop_action = self.action_for(*self.hop)
-        self._progress_index = self.feature("progress_mm")
+        if cfg.version == "v1":
+            # v1: the progress the robot can sense (camera displacement, or onboard the
+            # self-sensed share of unblocked impacts times the expected progress)
+            from milligym.agents.signals import Reader
+
+            self._reader = Reader(cfg)
+            self._expected_mm = run_speed_mps * 1e3 * period
+        else:
+            self._reader = None
+            self._progress_index = self.feature("progress_mm")
         self.reset()
 
     def reset(self, seed: int | None = None, n_envs: int = 1) -> None:
@@ -73,7 +82,11 @@ class NaiveSwitcher(Policy):
         n = obs.shape[0]
         if self._hopping.shape[0] != n:
             self.reset(n_envs=n)
-        progress = obs[:, self._progress_index]
+        if self._reader is None:
+            progress = obs[:, self._progress_index]
+        else:
+            expected = np.full(n, self._expected_mm)
+            progress = self._reader.progress_fraction(obs, expected) * expected
         # the first observation of an episode carries no progress: do not count it
         measured = self._started.copy()
         self._started[:] = True

@@ -17,7 +17,6 @@ from milligym import _checks as check
 from milligym.envs.actions import ACTION_MODES, ActionMap
 from milligym.envs import sensing
 from milligym.envs.course import (
-    NAMED_COURSES,
     Course,
     RandomCourseSpec,
     get_course,
@@ -200,13 +199,13 @@ class TaskConfig:
         return tuple(names)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class LaneSnapshot:
     """Everything a planning oracle may know about one v1 lane (``obs_mode="privileged"``:
     ``info["privileged_state"]``): the simulator state, the realised robot, the terrain
-    and course, and the mission bookkeeping (SI units; positions are absolute y)."""
+    and course, and the mission bookkeeping (SI units; positions are absolute y;
+    ``steps == 0`` marks the start of an episode)."""
 
-    episode: int
     state: LaneState
     robot: Robot
     terrain: Terrain
@@ -217,6 +216,20 @@ class LaneSnapshot:
     budget_steps: int
     control_period_s: float
     energy_j: float
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, LaneSnapshot):
+            return NotImplemented
+        same_state = (
+            np.array_equal(self.state.x, other.state.x)
+            and np.array_equal(self.state.ix, other.state.ix)
+            and self.state.foot_y_m == other.state.foot_y_m
+        )
+        rest = ("robot", "terrain", "course", "start_y_m", "goal_y_m", "steps")
+        rest += ("budget_steps", "control_period_s", "energy_j")
+        return same_state and all(getattr(self, k) == getattr(other, k) for k in rest)
+
+    __hash__ = None
 
 
 def _pair(name: str, value: object) -> tuple[float, float]:
@@ -256,6 +269,37 @@ def randomized_course(course: Course, robot: Robot, rng: np.random.Generator) ->
     return replace(course, base_surface=perturb(base), patches=patches)
 
 
+def task_course(config: TaskConfig) -> Course | None:
+    """The fixed course of a resolved config (``None``: drawn per episode); v1's named
+    courses are made of the robot's own calibrated surface."""
+    course = get_course(config.course)
+    if config.version == "v1" and isinstance(config.course, str) and course is not None:
+        course = replace(course, base_surface=None)
+    return course
+
+
+def terrain_capacity(
+    config: TaskConfig, fixed_course: Course | None
+) -> tuple[Course, Terrain, int, int]:
+    """(probe course, its terrain, max segments, max surfaces) a simulator needs for every
+    course of the resolved ``config`` (the probe is drawn from seed 0)."""
+    probe_rng = np.random.default_rng(0)
+    robot = get_robot(config.robot)
+    if config.version == "v1":
+        probe = fixed_course or draw_course(probe_rng, config.random_course_spec)
+    else:
+        probe = fixed_course or random_course(probe_rng, config.random_course_spec)
+    probe_terrain = probe.terrain(robot.surface, probe_rng)
+    max_segments = probe_terrain.n_segments * 2 + 16
+    if fixed_course is None and config.version == "v1":
+        max_segments = max(max_segments, config.random_course_spec.max_segments() + 16)
+    elif fixed_course is None:
+        spec = config.random_course_spec or RandomCourseSpec()
+        end = spec.goal_m[1] + 0.05
+        max_segments = max(max_segments, int(end / 0.8e-3) + 64)
+    return probe, probe_terrain, max_segments, (6 if config.version == "v1" else 4)
+
+
 class GaitTask:
     """N lanes of the gait-switching task (see module docstring)."""
 
@@ -266,25 +310,11 @@ class GaitTask:
         self.v1 = cfg.version == "v1"
         self.actions = ActionMap.of(cfg)
         self.robot: Robot = cfg.robot
-        self.fixed_course = get_course(cfg.course)
-        if self.v1 and isinstance(cfg.course, str) and cfg.course in NAMED_COURSES:
-            # v1's named courses are made of the robot's own calibrated surface
-            self.fixed_course = replace(self.fixed_course, base_surface=None)
-        probe_rng = np.random.default_rng(0)
-        if self.v1:
-            probe = self.fixed_course or draw_course(probe_rng, cfg.random_course_spec)
-        else:
-            probe = self.fixed_course or random_course(probe_rng, cfg.random_course_spec)
-        probe_terrain = probe.terrain(self.robot.surface, probe_rng)
-        max_segments = probe_terrain.n_segments * 2 + 16
-        if self.fixed_course is None and self.v1:
-            max_segments = max(max_segments, cfg.random_course_spec.max_segments() + 16)
-        elif self.fixed_course is None:
-            spec = cfg.random_course_spec or RandomCourseSpec()
-            end = spec.goal_m[1] + 0.05
-            max_segments = max(max_segments, int(end / 0.8e-3) + 64)
+        self.fixed_course = task_course(cfg)
+        probe, probe_terrain, max_segments, self.max_surfaces = terrain_capacity(
+            cfg, self.fixed_course
+        )
         self.max_segments = max_segments
-        self.max_surfaces = 6 if self.v1 else 4
         self.sim = BatchSimulator(
             [self.robot] * self.n_lanes,
             [probe_terrain] * self.n_lanes,
@@ -307,7 +337,6 @@ class GaitTask:
         self.prev_y = np.zeros(n)
         self.camera_mm = np.zeros(n)
         self._last_moved = np.zeros(n)
-        self.episodes = np.zeros(n, dtype=np.int64)
         self._period = np.full(n, cfg.control_period_s)
         self.error_count = 0
         if self.v1:
@@ -626,7 +655,6 @@ class GaitTask:
         self.start_y[idx] = self.sim.com_position_m()[idx, 0]
         self.goal_y[idx] = [self.start_y[i] + distances[int(i)] for i in idx]
         self.prev_y[idx] = self.start_y[idx]
-        self.episodes[idx] += 1
         self.last_obs[idx] = self._observe_v1(
             idx, np.zeros((len(idx), K.NSTAT)), rngs, self.start_y[idx], first=True
         )
@@ -836,7 +864,6 @@ class GaitTask:
         for k, lane in enumerate(idx):
             lane = int(lane)
             out[k] = LaneSnapshot(
-                episode=int(self.episodes[lane]),
                 state=self.sim.snapshot(lane),
                 robot=self.lane_robots[lane],
                 terrain=self.sim.terrains[lane],

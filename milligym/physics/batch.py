@@ -311,6 +311,17 @@ class BatchSimulator:
         self.ix[idx] = state.ix
         self._foot_y[idx] = state.foot_y_m
 
+    def copy_state(
+        self, sources: Sequence[int] | np.ndarray, targets: Sequence[int] | np.ndarray
+    ) -> None:
+        """Copy the dynamic state of lanes ``sources`` onto lanes ``targets`` (pairwise;
+        the targets must hold the same robot and terrain as their sources)."""
+        src = np.asarray(sources, dtype=np.int64)
+        dst = np.asarray(targets, dtype=np.int64)
+        self.x[dst] = self.x[src]
+        self.ix[dst] = self.ix[src]
+        self._foot_y[dst] = self._foot_y[src]
+
     def copy_lane(self, source: int, lanes: Sequence[int] | np.ndarray) -> None:
         """Give ``lanes`` the robot and terrain of lane ``source`` (table rows copied, no
         recomputation); their states are not touched."""

@@ -1,0 +1,186 @@
+"""Tune the v1 hand-coded baselines on training seeds: ``python -m milligym.agents.tune``.
+
+Cross-entropy search (CEM) over a policy's parameter box with common random numbers:
+every candidate plays the same training episodes (seeds ``TUNING_SEED_BASE + k``,
+disjoint from the evaluation's held-out seeds from 1,000,000 and from training's
+``seed x 100,000 + lane`` for seeds below 30), and the objective is the mean return.
+The best candidate seen is written into ``milligym/data/tuned_v1.json`` under
+(policy, robot, sensing, randomisation) with its score and the command line, which the
+policies read (:mod:`milligym.agents.tuned`).
+
+Examples::
+
+    python -m milligym.agents.tune --policy reactive --robot biped --obs-mode tracked
+    python -m milligym.agents.tune --all --write      # every policy, robot and task
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from milligym._io import atomic_write_json
+from milligym.agents.budget import PLANNER_SPACE, BudgetPlanner
+from milligym.agents.play import play
+from milligym.agents.reactive import REACTIVE_SPACE, ReactiveSwitcher
+from milligym.agents.tuned import TUNED_PATH, _load, task_key
+from milligym.envs.robot_tasks import V1_ROBOTS
+from milligym.envs.task import TaskConfig
+
+TUNING_SEED_BASE = 3_000_000
+POLICIES = {"reactive": (ReactiveSwitcher, REACTIVE_SPACE), "planner": (BudgetPlanner, PLANNER_SPACE)}
+SENSING = ("tracked", "onboard")
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    policy: str
+    key: tuple[str, str, str]
+    parameters: dict
+    score: float
+    evaluations: int
+    seconds: float
+
+
+def decode(space: dict, unit: np.ndarray) -> dict:
+    """Parameters from a point of the unit cube (integer ranges are rounded)."""
+    out = {}
+    for (name, (lo, hi)), u in zip(space.items(), np.clip(unit, 0.0, 1.0)):
+        value = lo + float(u) * (hi - lo)
+        out[name] = int(round(value)) if isinstance(lo, int) and isinstance(hi, int) else value
+    return out
+
+
+def tune(
+    policy: str,
+    env_kwargs: dict,
+    *,
+    episodes: int = 48,
+    generations: int = 8,
+    population: int = 16,
+    elite_fraction: float = 0.25,
+    seed: int = 0,
+    progress: bool = True,
+) -> TuneResult:
+    """CEM over ``policy``'s parameter box on ``episodes`` training seeds (see module)."""
+    if policy not in POLICIES:
+        raise ValueError(f"policy must be one of {', '.join(POLICIES)}, got {policy!r}")
+    for name, value, low in (
+        ("episodes", episodes, 1),
+        ("generations", generations, 1),
+        ("population", population, 2),
+    ):
+        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+            raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    if not 0.0 < elite_fraction <= 1.0:
+        raise ValueError(f"elite_fraction must be in (0, 1], got {elite_fraction!r}")
+    cls, space = POLICIES[policy]
+    config = TaskConfig(**{"version": "v1", **env_kwargs}).resolved()
+    seeds = range(TUNING_SEED_BASE, TUNING_SEED_BASE + episodes)
+    rng = np.random.default_rng(seed)
+    dim = len(space)
+    mean, sd = np.full(dim, 0.5), np.full(dim, 0.3)
+    n_elite = max(1, int(round(elite_fraction * population)))
+    best_params, best_score = None, -np.inf
+    started = time.perf_counter()
+    evaluations = 0
+    for generation in range(generations):
+        units = np.clip(rng.normal(mean, sd, (population, dim)), 0.0, 1.0)
+        if generation == 0:
+            units[0] = 0.5
+        scores = np.empty(population)
+        for k, unit in enumerate(units):
+            params = decode(space, unit)
+            scores[k] = play(cls(config, **params), env_kwargs, seeds).mean_return
+            evaluations += 1
+            if scores[k] > best_score:
+                best_score, best_params = float(scores[k]), params
+        elite = units[np.argsort(scores)[::-1][:n_elite]]
+        mean = 0.7 * elite.mean(axis=0) + 0.3 * mean
+        sd = np.maximum(0.7 * elite.std(axis=0) + 0.3 * sd, 0.02)
+        if progress:
+            print(
+                f"  generation {generation + 1}/{generations}: best {scores.max():.1f}, "
+                f"mean {scores.mean():.1f}, best so far {best_score:.1f}",
+                flush=True,
+            )
+    return TuneResult(
+        policy=policy,
+        key=task_key(config),
+        parameters=best_params,
+        score=best_score,
+        evaluations=evaluations,
+        seconds=time.perf_counter() - started,
+    )
+
+
+def write(results: list[TuneResult], command: str, path=TUNED_PATH) -> None:
+    """Merge ``results`` into the shipped file (atomic write)."""
+    data = json.loads(json.dumps(_load(str(path))))  # a deep copy of the cached data
+    for res in results:
+        robot, sensing, randomization = res.key
+        entry = data.setdefault(res.policy, {}).setdefault(robot, {}).setdefault(sensing, {})
+        entry[randomization] = {
+            "parameters": res.parameters,
+            "training_mean_return": res.score,
+            "evaluations": res.evaluations,
+            "command": command,
+        }
+    atomic_write_json(path, data)
+    _load.cache_clear()
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m milligym.agents.tune",
+        description="Tune the v1 reactive switcher and budget planner on training seeds.",
+    )
+    parser.add_argument("--policy", choices=tuple(POLICIES), action="append")
+    parser.add_argument("--robot", choices=V1_ROBOTS, action="append")
+    parser.add_argument("--obs-mode", choices=SENSING, action="append")
+    parser.add_argument("--randomize", choices=("off", "on"), action="append")
+    parser.add_argument("--all", action="store_true", help="every policy, robot and task")
+    parser.add_argument("--episodes", type=int, default=48)
+    parser.add_argument("--generations", type=int, default=8)
+    parser.add_argument("--population", type=int, default=16)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--write", action="store_true", help=f"merge into {TUNED_PATH}")
+    args = parser.parse_args(argv)
+    policies = args.policy or (tuple(POLICIES) if args.all else ("reactive",))
+    robots = args.robot or (V1_ROBOTS if args.all else ("biped",))
+    modes = args.obs_mode or (SENSING if args.all else ("tracked",))
+    randomize = args.randomize or (("off", "on") if args.all else ("off",))
+    command = "python -m milligym.agents.tune " + " ".join(argv if argv is not None else sys.argv[1:])
+    results = []
+    for policy in policies:
+        for robot in robots:
+            for mode in modes:
+                for rand in randomize:
+                    kwargs = {"robot": robot, "obs_mode": mode, "randomize": rand == "on"}
+                    print(f"{policy} / {robot} / {mode} / randomize {rand}", flush=True)
+                    res = tune(
+                        policy,
+                        kwargs,
+                        episodes=args.episodes,
+                        generations=args.generations,
+                        population=args.population,
+                        seed=args.seed,
+                    )
+                    print(
+                        f"  -> {res.parameters} (mean return {res.score:.1f}, "
+                        f"{res.evaluations} evaluations, {res.seconds:.0f} s)",
+                        flush=True,
+                    )
+                    results.append(res)
+                    if args.write:
+                        write([res], command)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
