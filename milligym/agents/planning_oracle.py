@@ -46,6 +46,8 @@ class PlanningOracle(Policy):
     Args:
         env: a v1 TaskConfig or env with ``obs_mode="privileged"``.
         horizon: look-ahead length in control periods.
+        endgame_steps: when at most this many periods are left, the look-ahead runs to
+            the end of the budget (the rollout is then exact, no terminal estimate).
         success_margin_s, success_scale_s: the terminal estimate's probability of
             arriving is ``1 / (1 + exp(-(slack - margin) / scale))``, with ``slack`` the
             time (s) the fastest plan would leave over.
@@ -59,8 +61,9 @@ class PlanningOracle(Policy):
         self,
         env: Any,
         horizon: int = 2,
-        success_margin_s: float = 0.5,
-        success_scale_s: float = 0.25,
+        endgame_steps: int = 0,
+        success_margin_s: float = 0.1,
+        success_scale_s: float = 0.1,
         run_voltages: tuple[float, ...] = RUN_VOLTAGES,
         hop_voltages: tuple[float, ...] = HOP_VOLTAGES,
     ) -> None:
@@ -73,6 +76,7 @@ class PlanningOracle(Policy):
                 f"obs_mode={cfg.obs_mode!r}"
             )
         self.horizon = int(horizon)
+        self.endgame_steps = int(endgame_steps)
         self.margin_s, self.scale_s = float(success_margin_s), float(success_scale_s)
         robot = cfg.robot
         best = optimal_excitations(robot.name, robot)
@@ -156,7 +160,11 @@ class PlanningOracle(Policy):
         value = np.zeros(n * g)
         done = np.zeros(n * g, dtype=bool)
         drive = first.copy()
-        for h in range(self.horizon):
+        most_left = max(s.budget_steps - s.steps for s in snaps)
+        horizon = self.horizon
+        if min(s.budget_steps - s.steps for s in snaps) <= self.endgame_steps:
+            horizon = max(horizon, min(most_left, self.endgame_steps))
+        for h in range(horizon):
             if h == 0:
                 # the first period is the same for a drive held and a drive followed by
                 # the base plan: simulate it once, then copy the state
@@ -186,7 +194,8 @@ class PlanningOracle(Policy):
             value -= np.where(late, pw * (capped - start) * 1e3, 0.0)
             done |= arrived | late | bad
             y_prev = y
-        value += np.where(done, 0.0, self._terminal(snaps, env_lane, y_prev, left, start, goal))
+        terminal = self._terminal(snaps, env_lane, y_prev, left - horizon, start, goal)
+        value += np.where(done, 0.0, terminal)
         scores = value.reshape(n, g)
         best = np.argmax(scores, axis=1)
         return best % nd
@@ -241,7 +250,7 @@ class PlanningOracle(Policy):
             lengths[k, :c] = model.lengths(rel, goal[k] - start[k])
             speeds[k, :c], energies[k, :c] = sp, en
             n_bar[k] = model.barriers_ahead(rel, goal[k] - start[k])
-        t_left = (left - self.horizon - n_bar) * period
+        t_left = (left - n_bar) * period
         energy_j, slack, _ = plan_energy(lengths, t_left, speeds, energies)
         hop_j = np.array(
             [self._menus[lane][1][0, self.hop_index] * self._menus[lane][0][0, self.hop_index]
@@ -268,3 +277,57 @@ def _snapshots(info: dict, n: int) -> list[LaneSnapshot]:
     if len(states) != n:
         raise ValueError(f"info['privileged_state'] holds {len(states)} lanes, obs has {n}")
     return states
+
+
+def exhaustive_search(
+    config: Any, snap: LaneSnapshot, drives: np.ndarray
+) -> tuple[float, tuple[int, ...], np.ndarray]:
+    """Every sequence of ``drives`` (``(k, 2)`` Hz and V) over the whole budget of the
+    episode ``snap`` starts (``snap.steps == 0``), simulated exactly on cloned states.
+
+    Returns (best return, its drive indices, every sequence's return); the returns are
+    the env's (progress to the goal line, energy, the failed mission's refund). Costs
+    ``k ** budget_steps`` lanes: for short checks of the oracle only.
+    """
+    import itertools
+
+    from milligym.agents.base import task_config
+    from milligym.envs.actions import ActionMap
+
+    cfg = task_config(config)
+    actions = ActionMap.of(cfg)
+    enc = actions.encode(np.asarray(drives)[:, 0], np.asarray(drives)[:, 1])
+    freqs, volts = actions.decode(enc.astype(float))
+    steps = snap.budget_steps - snap.steps
+    seqs = np.array(list(itertools.product(range(len(drives)), repeat=steps)), dtype=np.int64)
+    m = len(seqs)
+    _, _, max_seg, max_surf = terrain_capacity(cfg, task_course(cfg))
+    sim = BatchSimulator(
+        [snap.robot], [snap.terrain], max_segments=max_seg, max_surfaces=max_surf
+    )
+    big = BatchSimulator([snap.robot] * m, None, max_segments=max_seg, max_surfaces=max_surf)
+    big.set_lane(0, robot=snap.robot, terrain=snap.terrain)
+    big.copy_lane(0, np.arange(1, m))
+    big.restore(np.arange(m), snap.state)
+    del sim
+    w, pw, period = cfg.energy_weight, cfg.progress_weight, cfg.control_period_s
+    start, goal = snap.start_y_m, snap.goal_y_m
+    value = np.zeros(m)
+    done = np.zeros(m, dtype=bool)
+    y_prev = big.com_position_m()[:, 0]
+    for h in range(steps):
+        d = seqs[:, h]
+        stats = big.advance(
+            freqs[d], volts[d], np.where(done, 0.0, period), check_inputs=False, check=False
+        )
+        y = big.com_position_m()[:, 0]
+        live = ~done
+        gain = pw * (np.minimum(y, goal) - np.minimum(y_prev, goal)) * 1e3
+        value += np.where(live, gain - w * stats[:, K.S_ENERGY] * 1e3, 0.0)
+        arrived = live & (y >= goal)
+        late = live & ~arrived & (h == steps - 1)
+        value -= np.where(late, pw * (np.minimum(y, goal) - start) * 1e3, 0.0)
+        done |= arrived
+        y_prev = y
+    best = int(np.argmax(value))
+    return float(value[best]), tuple(int(k) for k in seqs[best]), value

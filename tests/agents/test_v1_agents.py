@@ -1,0 +1,199 @@
+"""MilliGait-v1 baselines: names, switching logic on scripted observations, the planning
+oracle against every policy and against exhaustive search, the tuner's output, the
+scores and the suite."""
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import milligym  # noqa: F401
+from milligym.agents import scores
+from milligym.agents.budget import BudgetPlanner
+from milligym.agents.play import play, play_constant
+from milligym.agents.planning_oracle import PlanningOracle, exhaustive_search
+from milligym.agents.reactive import ReactiveSwitcher
+from milligym.agents.registry import V1_POLICY_NAMES, make_policy
+from milligym.agents.tune import TUNING_SEED_BASE, tune, write
+from milligym.agents.tuned import tuned_entry, tuned_parameters
+from milligym.envs.course import Course, Obstacle, RoughStretch
+from milligym.envs.robot_tasks import V1_ROBOTS
+from milligym.envs.suites import STANDARD_SEED_BASE, STANDARD_SUITE, get_suite, standard_suite
+from milligym.envs.task import TaskConfig
+
+SHORT = Course(goal_m=0.045, obstacles=(Obstacle(0.02, 0.6e-3, 2e-3),),
+               rough=(RoughStretch(0.028, 0.01, 60e-6),))
+
+
+def v1(**kw):
+    return TaskConfig(version="v1", **kw).resolved()
+
+
+def _obs(config, **values):
+    names = config.obs_names
+    obs = np.zeros(len(names), np.float32)
+    for name, value in values.items():
+        obs[names.index(name)] = value
+    return obs
+
+
+@pytest.mark.parametrize("robot", V1_ROBOTS)
+def test_every_v1_name_resolves_for_every_robot(robot):
+    for name in V1_POLICY_NAMES:
+        mode = "privileged" if name == "oracle" else "tracked"
+        policy = make_policy(name, v1(robot=robot, obs_mode=mode))
+        assert policy.name == name
+    assert isinstance(make_policy("oracle", v1(robot=robot, obs_mode="privileged")),
+                      PlanningOracle)
+
+
+def test_v1_only_names_and_constant_drives():
+    with pytest.raises(ValueError, match="'reactive' is a MilliGait-v1 baseline"):
+        make_policy("reactive", TaskConfig().resolved())
+    policy = make_policy("constant:216.4:60", v1())
+    f, v = policy.actions.decode(policy.act(np.zeros(len(v1().obs_names), np.float32)))
+    assert f == pytest.approx(216.4, rel=1e-5) and v == pytest.approx(60.0, rel=1e-5)
+    with pytest.raises(ValueError, match="constant:<frequency Hz>:<voltage V>"):
+        make_policy("constant:fast", v1())
+    with pytest.raises(ValueError, match="needs MilliGait-v1 with obs_mode='privileged'"):
+        PlanningOracle(v1(obs_mode="tracked"))
+
+
+def test_reactive_hops_after_a_blocked_reading_and_skips_lagged_readings():
+    cfg = v1()
+    pol = ReactiveSwitcher(cfg, window_steps=1, threshold=0.3, hop_steps=1)
+    pol.reset(n_envs=1)
+    ok = pol.expected_mm
+    script = [(0.0, 0.0), (0.5, 0.0), (1.0, ok), (1.5, ok), (2.0, 0.0), (2.5, 0.0), (3.0, 0.0),
+              (3.5, ok), (4.0, 0.0)]
+    chosen = []
+    for elapsed, moved in script:
+        action = pol.act(_obs(cfg, elapsed_s=elapsed, camera_progress_mm=moved))
+        chosen.append("hop" if np.array_equal(action, pol._hop_action) else "run")
+    # the camera is one period late: the readings at 2.5 s (of the run before the hop)
+    # and 3.0 s (of the hop) do not count; at 4.0 s a fresh run reads blocked again
+    assert chosen == ["run", "run", "run", "run", "hop", "run", "run", "run", "hop"]
+
+
+def test_reactive_onboard_uses_backward_impacts():
+    cfg = v1(obs_mode="onboard")
+    pol = ReactiveSwitcher(cfg, window_steps=1, threshold=0.3, hop_steps=2)
+    pol.reset(n_envs=1)
+    hops = []
+    for elapsed, backward in [(0.0, 0.0), (0.5, 0.0), (1.0, 0.28), (1.5, 0.3), (2.0, 0.3)]:
+        action = pol.act(_obs(cfg, elapsed_s=elapsed, backward_impact_fraction=backward))
+        hops.append(bool(np.array_equal(action, pol._hop_action)))
+    assert hops == [False, False, True, True, False]
+
+
+def test_planner_speeds_up_when_time_runs_short_and_hops_when_blocked():
+    cfg = v1()
+    pol = BudgetPlanner(cfg, margin_s=0.0, margin_fraction=0.0, margin_s_per_m=0.0,
+                        threshold=0.3, hop_steps=1)
+
+    def voltage(remaining_s, moved=None):
+        pol.reset(n_envs=1)
+        pol.act(_obs(cfg, elapsed_s=0.0, goal_distance_mm=100.0, remaining_s=remaining_s))
+        if moved is not None:
+            for elapsed in (0.5, 1.0):
+                pol.act(_obs(cfg, elapsed_s=elapsed, goal_distance_mm=100.0,
+                             remaining_s=remaining_s, camera_progress_mm=moved))
+        k = int(np.flatnonzero((pol._actions == pol._actions[pol._chosen[0, 1]]).all(1))[0])
+        return pol.menu.frequency_hz[k], pol.menu.voltage_v[k]
+
+    f_slow, v_slow = voltage(10.0)
+    f_fast, v_fast = voltage(1.5)
+    assert f_slow > 100 and f_fast > 100 and v_fast > v_slow
+    f_block, v_block = voltage(10.0, moved=0.0)
+    assert f_block < 50  # blocked: the barrier hop
+
+
+def test_oracle_matches_exhaustive_search_on_a_short_course():
+    env = gym.make("MilliGait-v1", course=SHORT, budget_s=2.0, obs_mode="privileged")
+    cfg = env.unwrapped.config
+    oracle = PlanningOracle(cfg, run_voltages=(60, 100), hop_voltages=(170,))
+    drives = np.c_[oracle.freqs, oracle.volts]
+    for seed in (0, 1):
+        obs, info = env.reset(seed=seed)
+        best, _, values = exhaustive_search(cfg, info["privileged_state"], drives)
+        oracle.reset(n_envs=1)
+        ret = 0.0
+        while True:
+            obs, reward, term, trunc, info = env.step(oracle.act(obs, info))
+            ret += reward
+            if term or trunc:
+                break
+        constant = values[[k * (len(values) - 1) // (len(drives) - 1) for k in range(len(drives))]]
+        assert ret >= constant.max() - 1e-9
+        assert ret >= best - 2.0, (seed, ret, best)
+
+
+def test_oracle_beats_every_baseline_and_fixed_drive_on_short_missions():
+    kwargs = {"course": SHORT, "budget_speed_mps": (0.012, 0.03)}
+    seeds = range(TUNING_SEED_BASE + 900, TUNING_SEED_BASE + 904)
+    oracle = play(PlanningOracle(v1(obs_mode="privileged", **kwargs)),
+                  {**kwargs, "obs_mode": "privileged"}, seeds)
+    for name in ("naive", "reactive", "planner"):
+        other = play(make_policy(name, v1(**kwargs)), kwargs, seeds)
+        assert oracle.mean_return >= other.mean_return, name
+    fixed = play_constant([(216.4, 60), (216.4, 120), (11.7, 200)], kwargs, seeds)
+    assert oracle.mean_return >= max(e.mean_return for e in fixed.values())
+
+
+def test_tuner_writes_its_entry(tmp_path):
+    res = tune("reactive", {"robot": "biped", "course": SHORT}, episodes=2, generations=1,
+               population=2, progress=False)
+    assert set(res.parameters) == {"run_voltage_v", "hop_voltage_v", "window_steps",
+                                   "threshold", "hop_steps"}
+    assert isinstance(res.parameters["window_steps"], int)
+    path = tmp_path / "tuned.json"
+    write([res], "python -m milligym.agents.tune --test", path=path)
+    data = json.loads(path.read_text())
+    entry = data["reactive"]["biped"]["tracked"]["nominal"]
+    assert entry["command"].startswith("python -m milligym.agents.tune")
+    assert entry["training_mean_return"] == pytest.approx(res.score)
+    cfg = v1(course=SHORT)
+    assert tuned_parameters("reactive", cfg, path) == res.parameters
+    assert tuned_entry("planner", cfg, path) is None
+    with pytest.raises(ValueError, match="policy must be one of reactive, planner"):
+        tune("oracle", {})
+    with pytest.raises(ValueError, match="episodes must be an integer >= 1"):
+        tune("reactive", {}, episodes=0)
+
+
+def test_normalised_score_and_headroom():
+    assert scores.normalized_score(50.0, 0.0, 100.0) == 0.5
+    assert scores.headroom(100.0, 70.0, 0.0) == pytest.approx(0.3)
+    o, f = np.array([100.0, 110.0, 90.0]), np.array([0.0, 10.0, -10.0])
+    out = scores.normalized_score_ci(np.array([50.0, 60.0, 40.0]), f, o)
+    assert out["value"] == pytest.approx(0.5) and out["ci_low"] <= 0.5 <= out["ci_high"]
+    hr = scores.headroom_ci(o, {"a": o - 30, "b": o - 60}, f)
+    assert hr["value"] == pytest.approx(0.3) and hr["best_hand_coded"] == "a"
+    with pytest.raises(ValueError, match="returns must be a non-empty 1-D array"):
+        scores.normalized_score_ci([], f, o)
+    with pytest.raises(ValueError, match="equal lengths"):
+        scores.normalized_score_ci(o[:2], f, o)
+
+
+def test_fixed_grid_covers_the_whole_action_grid():
+    drives = scores.fixed_grid(v1())
+    assert len(drives) == 32 * 10 + 1  # 0 V once
+    assert drives[:, 0].min() == pytest.approx(1.0) and drives[:, 0].max() == pytest.approx(400.0)
+    assert drives[:, 1].max() == pytest.approx(200.0)
+
+
+def test_standard_suite_is_every_robot_sensing_and_randomisation():
+    assert len(STANDARD_SUITE) == 3 * 2 * 2
+    keys = {(e.env_kwargs["robot"], e.env_kwargs["obs_mode"], e.env_kwargs["randomize"])
+            for e in STANDARD_SUITE}
+    assert len(keys) == 12
+    assert all(e.seed_base == STANDARD_SEED_BASE for e in STANDARD_SUITE)
+    assert STANDARD_SEED_BASE + STANDARD_SUITE[0].episodes <= TUNING_SEED_BASE
+    assert all(e.oracle_kwargs["obs_mode"] == "privileged" for e in STANDARD_SUITE)
+    noise_free = get_suite("standard-noise-free")
+    assert all(e.env_kwargs["sensor_noise"] == 0.0 for e in noise_free)
+    with pytest.raises(ValueError, match="unknown suite 'hard'"):
+        get_suite("hard")
+    with pytest.raises(ValueError, match="unknown v1 robot 'table2'"):
+        standard_suite(robots=("table2",))
