@@ -194,7 +194,5 @@ def plan_energy(
     pick = np.where(fits0[:, None], pick0, pick)
     infeasible = slack < 0
     # infeasible: the fastest plan, stopped when the time runs out
-    energy = np.where(
-        infeasible, e_p * np.clip(time_s / np.maximum(t_p, 1e-9), 0.0, 1.0), energy
-    )
+    energy = np.where(infeasible, e_p * np.clip(time_s / np.maximum(t_p, 1e-9), 0.0, 1.0), energy)
     return energy, slack, pick

@@ -126,9 +126,7 @@ class PlanningOracle(Policy):
         self._sim.copy_lane(first, np.arange(first + 1, first + self.n_cand))
         model = CourseModel.of(snap.course, snap.robot.surface)
         self._models[lane] = model
-        self._menus[lane] = measure_menus(
-            snap.robot, model, self.freqs, self.volts, length_m=0.5
-        )
+        self._menus[lane] = measure_menus(snap.robot, model, self.freqs, self.volts, length_m=0.5)
 
     # ------------------------------------------------------------------ acting
     def _act(self, obs: np.ndarray, info: dict) -> np.ndarray:
@@ -210,9 +208,7 @@ class PlanningOracle(Policy):
             lengths = model.lengths(y, d)[None, :]
             n_bar = model.barriers_ahead(y, d)
             t_left = (snap.budget_steps - snap.steps - n_bar) * snap.control_period_s
-            _, _, pick = plan_energy(
-                lengths, np.array([t_left]), speeds[None], energies[None]
-            )
+            _, _, pick = plan_energy(lengths, np.array([t_left]), speeds[None], energies[None])
             plans.append(pick[0])
         return plans
 
@@ -252,16 +248,21 @@ class PlanningOracle(Policy):
             n_bar[k] = model.barriers_ahead(rel, goal[k] - start[k])
         t_left = (left - n_bar) * period
         energy_j, slack, _ = plan_energy(lengths, t_left, speeds, energies)
-        hop_j = np.array(
-            [self._menus[lane][1][0, self.hop_index] * self._menus[lane][0][0, self.hop_index]
-             for lane in env_lane]
-        ) * period
+        hop_j = (
+            np.array(
+                [
+                    self._menus[lane][1][0, self.hop_index]
+                    * self._menus[lane][0][0, self.hop_index]
+                    for lane in env_lane
+                ]
+            )
+            * period
+        )
         energy_j = energy_j + n_bar * hop_j
         p = 1.0 / (1.0 + np.exp(-(slack - self.margin_s) / self.scale_s))
         capped = (np.minimum(y_abs, goal) - start) * 1e3
         distance = (goal - start) * 1e3
         return p * pw * (distance - capped) - (1.0 - p) * pw * capped - w * energy_j * 1e3
-
 
 
 def _snapshots(info: dict, n: int) -> list[LaneSnapshot]:
@@ -302,9 +303,7 @@ def exhaustive_search(
     seqs = np.array(list(itertools.product(range(len(drives)), repeat=steps)), dtype=np.int64)
     m = len(seqs)
     _, _, max_seg, max_surf = terrain_capacity(cfg, task_course(cfg))
-    sim = BatchSimulator(
-        [snap.robot], [snap.terrain], max_segments=max_seg, max_surfaces=max_surf
-    )
+    sim = BatchSimulator([snap.robot], [snap.terrain], max_segments=max_seg, max_surfaces=max_surf)
     big = BatchSimulator([snap.robot] * m, None, max_segments=max_seg, max_surfaces=max_surf)
     big.set_lane(0, robot=snap.robot, terrain=snap.terrain)
     big.copy_lane(0, np.arange(1, m))

@@ -28,6 +28,8 @@ class Episodes:
     energy_mj: np.ndarray
     steps: np.ndarray
     distance_mm: np.ndarray
+    mission_mm: np.ndarray  # the mission distance D
+    budget_s: np.ndarray  # the mission budget T
 
     @property
     def mean_return(self) -> float:
@@ -88,6 +90,8 @@ def _run(venv, act, obs, info, seeds) -> Episodes:
     energy = np.zeros(n)
     steps = np.zeros(n, dtype=np.int64)
     dist = np.zeros(n)
+    mission = np.zeros(n)
+    budget = np.zeros(n)
     while not done.all():
         actions = act(obs, info)
         obs, rewards, term, trunc, info = venv.step(actions)
@@ -98,9 +102,11 @@ def _run(venv, act, obs, info, seeds) -> Episodes:
         success[ended] = info["is_success"][ended]
         energy[ended] = info["episode_energy_j"][ended] * 1e3
         dist[ended] = info["distance_m"][ended] * 1e3
+        mission[ended] = info["mission_distance_m"][ended] * 1e3
+        budget[ended] = info["budget_s"][ended]
         done |= ended
     venv.close()
-    return Episodes(np.asarray(seeds), ret, success, energy, steps, dist)
+    return Episodes(np.asarray(seeds), ret, success, energy, steps, dist, mission, budget)
 
 
 def _concat(parts: list[Episodes]) -> Episodes:

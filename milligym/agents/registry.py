@@ -74,8 +74,7 @@ def make_policy(name: str, env: Any) -> Policy:
                 raise ValueError
         except (IndexError, ValueError):
             raise ValueError(
-                f"constant policy must be named 'constant:<frequency Hz>:<voltage V>', "
-                f"got {name!r}"
+                f"constant policy must be named 'constant:<frequency Hz>:<voltage V>', got {name!r}"
             ) from None
         policy = ConstantPolicy(env, f, v)
         policy.name = name

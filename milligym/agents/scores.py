@@ -18,7 +18,6 @@ same seeds, so an episode is resampled with all its policies' returns together.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import time
 from dataclasses import asdict, dataclass, field
@@ -101,15 +100,24 @@ def headroom_ci(oracle_returns, hand_coded: dict[str, Any], fixed_returns, **kw)
     low, high = bootstrap_ci(stat, o, f, *hands, **kw)
     best = names[int(np.argmax([h.mean() for h in hands]))]
     value = headroom(o.mean(), hand_coded_mean := max(h.mean() for h in hands), f.mean())
-    return {"value": value, "ci_low": low, "ci_high": high, "best_hand_coded": best,
-            "best_hand_coded_return": hand_coded_mean}
+    return {
+        "value": value,
+        "ci_low": low,
+        "ci_high": high,
+        "best_hand_coded": best,
+        "best_hand_coded_return": hand_coded_mean,
+    }
 
 
 def mean_ci(values) -> dict[str, float]:
     v = _as_array("values", values)
     half = 1.96 * v.std(ddof=1) / math.sqrt(v.size) if v.size > 1 else float("nan")
-    return {"mean": float(v.mean()), "ci_low": float(v.mean() - half),
-            "ci_high": float(v.mean() + half), "n": int(v.size)}
+    return {
+        "mean": float(v.mean()),
+        "ci_low": float(v.mean() - half),
+        "ci_high": float(v.mean() + half),
+        "n": int(v.size),
+    }
 
 
 def fixed_grid(config: TaskConfig, shape: tuple[int, int] = FIXED_GRID) -> np.ndarray:
@@ -161,6 +169,7 @@ class EntryResult:
     env_kwargs: dict
     n: int
     returns: dict[str, list[float]]
+    required_speed_mps: list[float]
     success: dict[str, float]
     energy_mj: dict[str, float]
     best_fixed_drive: tuple[float, float]
@@ -169,8 +178,11 @@ class EntryResult:
     fixed_search: dict = field(default_factory=dict)
 
     def row(self) -> dict:
-        out = {"entry": self.name, "n": self.n,
-               "best_fixed": f"{self.best_fixed_drive[0]:.4g} Hz / {self.best_fixed_drive[1]:.4g} V"}
+        out = {
+            "entry": self.name,
+            "n": self.n,
+            "best_fixed": f"{self.best_fixed_drive[0]:.4g} Hz / {self.best_fixed_drive[1]:.4g} V",
+        }
         for name, values in self.returns.items():
             out[f"R_{name}"] = float(np.mean(values))
         out["headroom"] = self.headroom.get("value")
@@ -213,13 +225,16 @@ def evaluate_entry(
         env_kwargs=dict(entry.env_kwargs),
         n=len(seeds),
         returns={k: e.returns.tolist() for k, e in episodes.items()},
+        required_speed_mps=(oracle.mission_mm / oracle.budget_s * 1e-3).tolist(),
         success={k: float(e.success.mean()) for k, e in episodes.items()},
         energy_mj={k: float(e.energy_mj.mean()) for k, e in episodes.items()},
         best_fixed_drive=drive,
         fixed_search=search,
     )
     for name in policies:
-        result.scores[name] = normalized_score_ci(episodes[name].returns, fixed.returns, oracle.returns)
+        result.scores[name] = normalized_score_ci(
+            episodes[name].returns, fixed.returns, oracle.returns
+        )
     hands = {k: episodes[k].returns for k in policies if k in HAND_CODED}
     if hands:
         result.headroom = headroom_ci(oracle.returns, hands, fixed.returns)
@@ -235,9 +250,16 @@ def run_suite(entries, policies=HAND_CODED, progress: bool = True, **kw) -> list
         results.append(res)
         if progress:
             row = res.row()
-            print(f"{entry.name}: " + ", ".join(
-                f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}" for k, v in row.items()
-                if k != "entry") + f" ({time.perf_counter() - started:.0f} s)", flush=True)
+            print(
+                f"{entry.name}: "
+                + ", ".join(
+                    f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}"
+                    for k, v in row.items()
+                    if k != "entry"
+                )
+                + f" ({time.perf_counter() - started:.0f} s)",
+                flush=True,
+            )
     return results
 
 
@@ -246,9 +268,7 @@ def main(argv: list[str] | None = None) -> int:
         prog="python -m milligym.agents.scores",
         description="Measure a v1 suite: baselines, best fixed drive, oracle, scores.",
     )
-    parser.add_argument(
-        "--suite", action="append", choices=tuple(SUITES), help="default: standard"
-    )
+    parser.add_argument("--suite", action="append", choices=tuple(SUITES), help="default: standard")
     parser.add_argument("--episodes", type=int, default=None, help="override episodes per entry")
     parser.add_argument("--robot", action="append", help="only these robots")
     parser.add_argument("--out", type=Path, default=None, help="write the results as JSON")

@@ -33,7 +33,10 @@ from milligym.envs.robot_tasks import V1_ROBOTS
 from milligym.envs.task import TaskConfig
 
 TUNING_SEED_BASE = 3_000_000
-POLICIES = {"reactive": (ReactiveSwitcher, REACTIVE_SPACE), "planner": (BudgetPlanner, PLANNER_SPACE)}
+POLICIES = {
+    "reactive": (ReactiveSwitcher, REACTIVE_SPACE),
+    "planner": (BudgetPlanner, PLANNER_SPACE),
+}
 SENSING = ("tracked", "onboard")
 
 
@@ -155,7 +158,9 @@ def main(argv: list[str] | None = None) -> int:
     robots = args.robot or (V1_ROBOTS if args.all else ("biped",))
     modes = args.obs_mode or (SENSING if args.all else ("tracked",))
     randomize = args.randomize or (("off", "on") if args.all else ("off",))
-    command = "python -m milligym.agents.tune " + " ".join(argv if argv is not None else sys.argv[1:])
+    command = "python -m milligym.agents.tune " + " ".join(
+        argv if argv is not None else sys.argv[1:]
+    )
     results = []
     for policy in policies:
         for robot in robots:

@@ -99,11 +99,15 @@ class CourseSpec:
             self, "barrier_width_m", _range("barrier_width_m", self.barrier_width_m, 1e-4, 0.1, "m")
         )
         set_(self, "rough_stretches", _count("rough_stretches", self.rough_stretches))
-        set_(self, "rough_length_m", _range("rough_length_m", self.rough_length_m, 1e-3, 100.0, "m"))
+        set_(
+            self, "rough_length_m", _range("rough_length_m", self.rough_length_m, 1e-3, 100.0, "m")
+        )
         set_(self, "rough_sd_m", _range("rough_sd_m", self.rough_sd_m, 0.0, 1e-3, "m"))
         check.in_range("rough_step_m", self.rough_step_m, 1e-4, 0.05, "m")
         set_(self, "patches", _count("patches", self.patches))
-        set_(self, "patch_length_m", _range("patch_length_m", self.patch_length_m, 1e-3, 100.0, "m"))
+        set_(
+            self, "patch_length_m", _range("patch_length_m", self.patch_length_m, 1e-3, 100.0, "m")
+        )
         surfaces = tuple(self.patch_surfaces)
         if self.patches[1] > 0 and not surfaces:
             raise ValueError("patch_surfaces must name at least one surface when patches > 0")

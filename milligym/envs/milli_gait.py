@@ -105,6 +105,9 @@ class MilliGaitEnv(gym.Env):
     ``info["simulation_error"]``), which long training runs use.
 
     ## Version History
+    * v1: ``MilliGait-v1`` (:class:`~milligym.envs.milli_gait_v1.MilliGaitV1Env`):
+      budgeted missions, drawn terrain, camera / self-sensing observations, every robot.
+      This class serves both (``version="v1"``); v0's behaviour is unchanged.
     * v0: initial release.
     """
 

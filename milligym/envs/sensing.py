@@ -56,14 +56,14 @@ class Feature:
 
 def mission_features(max_distance_mm: float, max_budget_s: float, e_max_mj: float):
     return (
-        Feature("goal_distance_mm", "mission distance D: start to goal line", "mm", 0.0,
-                max_distance_mm),
+        Feature(
+            "goal_distance_mm", "mission distance D: start to goal line", "mm", 0.0, max_distance_mm
+        ),
         Feature("budget_s", "mission time budget T", "s", 0.0, max_budget_s),
         Feature("elapsed_s", "time since the start (the robot's clock)", "s", 0.0, max_budget_s),
         Feature("remaining_s", "budget left, T - elapsed", "s", -max_budget_s, max_budget_s),
         Feature("energy_mj", "PZT charging energy used in the last period", "mJ", 0.0, e_max_mj),
-        Feature("episode_energy_mj", "charging energy used since the start", "mJ", 0.0,
-                1e6),
+        Feature("episode_energy_mj", "charging energy used since the start", "mJ", 0.0, 1e6),
         Feature("prev_frequency", "previous frequency action (normalised)", "-", -1.0, 1.0),
         Feature("prev_voltage", "previous voltage action (normalised)", "-", -1.0, 1.0),
     )
@@ -71,57 +71,108 @@ def mission_features(max_distance_mm: float, max_budget_s: float, e_max_mj: floa
 
 def camera_features(history: int, max_distance_mm: float, step_mm: float):
     rows = [
-        Feature("camera_position_mm", "camera CoM position from the start, one period old",
-                "mm", -max_distance_mm, 2.0 * max_distance_mm, CAMERA_SD_MM),
-        Feature("camera_to_goal_mm", "D minus camera_position_mm", "mm", -max_distance_mm,
-                2.0 * max_distance_mm),
-        Feature("camera_progress_mm", "camera displacement between the last two readings",
-                "mm", -step_mm, step_mm),
+        Feature(
+            "camera_position_mm",
+            "camera CoM position from the start, one period old",
+            "mm",
+            -max_distance_mm,
+            2.0 * max_distance_mm,
+            CAMERA_SD_MM,
+        ),
+        Feature(
+            "camera_to_goal_mm",
+            "D minus camera_position_mm",
+            "mm",
+            -max_distance_mm,
+            2.0 * max_distance_mm,
+        ),
+        Feature(
+            "camera_progress_mm",
+            "camera displacement between the last two readings",
+            "mm",
+            -step_mm,
+            step_mm,
+        ),
     ]
     rows += [
-        Feature(f"camera_progress_lag{k}_mm", f"camera displacement {k} readings earlier",
-                "mm", -step_mm, step_mm)
+        Feature(
+            f"camera_progress_lag{k}_mm",
+            f"camera displacement {k} readings earlier",
+            "mm",
+            -step_mm,
+            step_mm,
+        )
         for k in range(1, history + 1)
     ]
     return tuple(rows)
 
 
 SELF_SENSING = (
-    Feature("impact_rate_hz", "foot impact transients per second in the last period", "1/s",
-            0.0, 5000.0, 5.0),
-    Feature("airborne_fraction", "fraction of the last period with the leg unloaded", "-",
-            0.0, 1.0, 0.03),
-    Feature("rest_fraction", "share of square-wave switches with the leg at rest", "-", 0.0,
-            1.0, 0.05),
-    Feature("impact_regularity", "share of forcing cycles with an impact", "-", 0.0, 1.0,
-            0.05),
-    Feature("backward_impact_fraction", "share of impacts with a backward impulse (a face)",
-            "-", 0.0, 1.0, 0.05),
+    Feature(
+        "impact_rate_hz",
+        "foot impact transients per second in the last period",
+        "1/s",
+        0.0,
+        5000.0,
+        5.0,
+    ),
+    Feature(
+        "airborne_fraction",
+        "fraction of the last period with the leg unloaded",
+        "-",
+        0.0,
+        1.0,
+        0.03,
+    ),
+    Feature(
+        "rest_fraction", "share of square-wave switches with the leg at rest", "-", 0.0, 1.0, 0.05
+    ),
+    Feature("impact_regularity", "share of forcing cycles with an impact", "-", 0.0, 1.0, 0.05),
+    Feature(
+        "backward_impact_fraction",
+        "share of impacts with a backward impulse (a face)",
+        "-",
+        0.0,
+        1.0,
+        0.05,
+    ),
 )
 
 
 def privileged_features(max_distance_mm: float, step_mm: float):
     cap = AHEAD_CAP_MM
     return (
-        Feature("true_position_mm", "CoM position from the start, exact and current", "mm",
-                -max_distance_mm, 2.0 * max_distance_mm),
-        Feature("true_progress_mm", "exact CoM progress in the last period", "mm", -step_mm,
-                step_mm),
-        Feature("barrier_distance_mm", f"foot to the next barrier face ({cap:g} if none)",
-                "mm", 0.0, cap),
+        Feature(
+            "true_position_mm",
+            "CoM position from the start, exact and current",
+            "mm",
+            -max_distance_mm,
+            2.0 * max_distance_mm,
+        ),
+        Feature(
+            "true_progress_mm", "exact CoM progress in the last period", "mm", -step_mm, step_mm
+        ),
+        Feature(
+            "barrier_distance_mm",
+            f"foot to the next barrier face ({cap:g} if none)",
+            "mm",
+            0.0,
+            cap,
+        ),
         Feature("barrier_height_mm", "height of the next barrier (0 if none)", "mm", 0.0, 50.0),
-        Feature("rough_here_sd_um", "roughness sd under the foot (0 if smooth)", "um", 0.0,
-                1000.0),
-        Feature("rough_left_mm", "rest of the rough stretch under the foot (0 if none)", "mm",
-                0.0, cap),
-        Feature("rough_distance_mm", f"foot to the next rough stretch ({cap:g} if none)", "mm",
-                0.0, cap),
-        Feature("rough_next_sd_um", "roughness sd of the next rough stretch", "um", 0.0,
-                1000.0),
+        Feature("rough_here_sd_um", "roughness sd under the foot (0 if smooth)", "um", 0.0, 1000.0),
+        Feature(
+            "rough_left_mm", "rest of the rough stretch under the foot (0 if none)", "mm", 0.0, cap
+        ),
+        Feature(
+            "rough_distance_mm", f"foot to the next rough stretch ({cap:g} if none)", "mm", 0.0, cap
+        ),
+        Feature("rough_next_sd_um", "roughness sd of the next rough stretch", "um", 0.0, 1000.0),
         Feature("rough_next_length_mm", "length of the next rough stretch", "mm", 0.0, cap),
         Feature("surface_cor", "coefficient of restitution under the foot", "-", 0.0, 1.0),
-        Feature("surface_friction", "friction coefficient under the foot (capped at 5)", "-",
-                0.0, 5.0),
+        Feature(
+            "surface_friction", "friction coefficient under the foot (capped at 5)", "-", 0.0, 5.0
+        ),
         Feature("robot_mass_ratio", "realised mass / nominal", "-", 0.0, 5.0),
         Feature("robot_gain_ratio", "realised mode-1 actuator gain / nominal", "-", 0.0, 5.0),
         Feature("robot_stiffness_ratio", "realised mode-1 stiffness / nominal", "-", 0.0, 5.0),
@@ -160,6 +211,4 @@ def self_sensing(stats: np.ndarray) -> np.ndarray:
             stats[:, K.S_CYCLES] > 0, stats[:, K.S_CYC_IMPACT] / stats[:, K.S_CYCLES], 0.0
         )
         backward = np.where(impacts > 0, stats[:, K.S_FACE_HITS] / impacts, 0.0)
-    return np.stack(
-        [impacts / dur, stats[:, K.S_AIRBORNE] / dur, rest, regular, backward], axis=1
-    )
+    return np.stack([impacts / dur, stats[:, K.S_AIRBORNE] / dur, rest, regular, backward], axis=1)

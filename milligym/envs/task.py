@@ -14,8 +14,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from milligym import _checks as check
-from milligym.envs.actions import ACTION_MODES, ActionMap
 from milligym.envs import sensing
+from milligym.envs.actions import ACTION_MODES, ActionMap
 from milligym.envs.course import (
     Course,
     RandomCourseSpec,
@@ -30,8 +30,8 @@ from milligym.physics.batch import BatchSimulator, LaneState
 from milligym.physics.metrics import cost_of_transport
 from milligym.physics.presets import get_robot
 from milligym.physics.robot import Robot
-from milligym.physics.terrain import Terrain
 from milligym.physics.tables import internal_dim
+from milligym.physics.terrain import Terrain
 from milligym.registration import EPISODE_STEPS
 
 ERROR_MODES = ("raise", "truncate")

@@ -11,8 +11,8 @@ import pytest
 import milligym  # noqa: F401
 from milligym.agents import scores
 from milligym.agents.budget import BudgetPlanner
-from milligym.agents.play import play, play_constant
 from milligym.agents.planning_oracle import PlanningOracle, exhaustive_search
+from milligym.agents.play import play, play_constant
 from milligym.agents.reactive import ReactiveSwitcher
 from milligym.agents.registry import V1_POLICY_NAMES, make_policy
 from milligym.agents.tune import TUNING_SEED_BASE, tune, write
@@ -22,8 +22,11 @@ from milligym.envs.robot_tasks import V1_ROBOTS
 from milligym.envs.suites import STANDARD_SEED_BASE, STANDARD_SUITE, get_suite, standard_suite
 from milligym.envs.task import TaskConfig
 
-SHORT = Course(goal_m=0.045, obstacles=(Obstacle(0.02, 0.6e-3, 2e-3),),
-               rough=(RoughStretch(0.028, 0.01, 60e-6),))
+SHORT = Course(
+    goal_m=0.045,
+    obstacles=(Obstacle(0.02, 0.6e-3, 2e-3),),
+    rough=(RoughStretch(0.028, 0.01, 60e-6),),
+)
 
 
 def v1(**kw):
@@ -44,8 +47,7 @@ def test_every_v1_name_resolves_for_every_robot(robot):
         mode = "privileged" if name == "oracle" else "tracked"
         policy = make_policy(name, v1(robot=robot, obs_mode=mode))
         assert policy.name == name
-    assert isinstance(make_policy("oracle", v1(robot=robot, obs_mode="privileged")),
-                      PlanningOracle)
+    assert isinstance(make_policy("oracle", v1(robot=robot, obs_mode="privileged")), PlanningOracle)
 
 
 def test_v1_only_names_and_constant_drives():
@@ -65,8 +67,17 @@ def test_reactive_hops_after_a_blocked_reading_and_skips_lagged_readings():
     pol = ReactiveSwitcher(cfg, window_steps=1, threshold=0.3, hop_steps=1)
     pol.reset(n_envs=1)
     ok = pol.expected_mm
-    script = [(0.0, 0.0), (0.5, 0.0), (1.0, ok), (1.5, ok), (2.0, 0.0), (2.5, 0.0), (3.0, 0.0),
-              (3.5, ok), (4.0, 0.0)]
+    script = [
+        (0.0, 0.0),
+        (0.5, 0.0),
+        (1.0, ok),
+        (1.5, ok),
+        (2.0, 0.0),
+        (2.5, 0.0),
+        (3.0, 0.0),
+        (3.5, ok),
+        (4.0, 0.0),
+    ]
     chosen = []
     for elapsed, moved in script:
         action = pol.act(_obs(cfg, elapsed_s=elapsed, camera_progress_mm=moved))
@@ -89,16 +100,24 @@ def test_reactive_onboard_uses_backward_impacts():
 
 def test_planner_speeds_up_when_time_runs_short_and_hops_when_blocked():
     cfg = v1()
-    pol = BudgetPlanner(cfg, margin_s=0.0, margin_fraction=0.0, margin_s_per_m=0.0,
-                        threshold=0.3, hop_steps=1)
+    pol = BudgetPlanner(
+        cfg, margin_s=0.0, margin_fraction=0.0, margin_s_per_m=0.0, threshold=0.3, hop_steps=1
+    )
 
     def voltage(remaining_s, moved=None):
         pol.reset(n_envs=1)
         pol.act(_obs(cfg, elapsed_s=0.0, goal_distance_mm=100.0, remaining_s=remaining_s))
         if moved is not None:
             for elapsed in (0.5, 1.0):
-                pol.act(_obs(cfg, elapsed_s=elapsed, goal_distance_mm=100.0,
-                             remaining_s=remaining_s, camera_progress_mm=moved))
+                pol.act(
+                    _obs(
+                        cfg,
+                        elapsed_s=elapsed,
+                        goal_distance_mm=100.0,
+                        remaining_s=remaining_s,
+                        camera_progress_mm=moved,
+                    )
+                )
         k = int(np.flatnonzero((pol._actions == pol._actions[pol._chosen[0, 1]]).all(1))[0])
         return pol.menu.frequency_hz[k], pol.menu.voltage_v[k]
 
@@ -132,8 +151,11 @@ def test_oracle_matches_exhaustive_search_on_a_short_course():
 def test_oracle_beats_every_baseline_and_fixed_drive_on_short_missions():
     kwargs = {"course": SHORT, "budget_speed_mps": (0.012, 0.03)}
     seeds = range(TUNING_SEED_BASE + 900, TUNING_SEED_BASE + 904)
-    oracle = play(PlanningOracle(v1(obs_mode="privileged", **kwargs)),
-                  {**kwargs, "obs_mode": "privileged"}, seeds)
+    oracle = play(
+        PlanningOracle(v1(obs_mode="privileged", **kwargs)),
+        {**kwargs, "obs_mode": "privileged"},
+        seeds,
+    )
     for name in ("naive", "reactive", "planner"):
         other = play(make_policy(name, v1(**kwargs)), kwargs, seeds)
         assert oracle.mean_return >= other.mean_return, name
@@ -142,10 +164,21 @@ def test_oracle_beats_every_baseline_and_fixed_drive_on_short_missions():
 
 
 def test_tuner_writes_its_entry(tmp_path):
-    res = tune("reactive", {"robot": "biped", "course": SHORT}, episodes=2, generations=1,
-               population=2, progress=False)
-    assert set(res.parameters) == {"run_voltage_v", "hop_voltage_v", "window_steps",
-                                   "threshold", "hop_steps"}
+    res = tune(
+        "reactive",
+        {"robot": "biped", "course": SHORT},
+        episodes=2,
+        generations=1,
+        population=2,
+        progress=False,
+    )
+    assert set(res.parameters) == {
+        "run_voltage_v",
+        "hop_voltage_v",
+        "window_steps",
+        "threshold",
+        "hop_steps",
+    }
     assert isinstance(res.parameters["window_steps"], int)
     path = tmp_path / "tuned.json"
     write([res], "python -m milligym.agents.tune --test", path=path)
@@ -185,8 +218,10 @@ def test_fixed_grid_covers_the_whole_action_grid():
 
 def test_standard_suite_is_every_robot_sensing_and_randomisation():
     assert len(STANDARD_SUITE) == 3 * 2 * 2
-    keys = {(e.env_kwargs["robot"], e.env_kwargs["obs_mode"], e.env_kwargs["randomize"])
-            for e in STANDARD_SUITE}
+    keys = {
+        (e.env_kwargs["robot"], e.env_kwargs["obs_mode"], e.env_kwargs["randomize"])
+        for e in STANDARD_SUITE
+    }
     assert len(keys) == 12
     assert all(e.seed_base == STANDARD_SEED_BASE for e in STANDARD_SUITE)
     assert STANDARD_SEED_BASE + STANDARD_SUITE[0].episodes <= TUNING_SEED_BASE
