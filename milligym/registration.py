@@ -12,7 +12,7 @@ row can draw (a test checks this against ``milligym.envs.robot_tasks``).
 from __future__ import annotations
 
 #: time limit of each registered id, in control periods (v0: 56 x 0.5 s = 28 s)
-EPISODE_STEPS = {"MilliGait-v0": 56, "MilliGait-v1": 200}
+EPISODE_STEPS = {"MilliGait-v0": 56, "MilliGait-v1": 100}
 
 #: (single-env entry point, registration kwargs) of each id
 _ENTRY_POINTS = {

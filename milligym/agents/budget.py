@@ -15,8 +15,10 @@ needs, and takes the cheapest drive of its flat-ground menu (the nominal robot's
   inverse) - on rough ground running slows, hopping does not, so a slow ratio makes the
   hop the cheaper choice; while not running the ratio relaxes back towards 1 by
   ``relax`` per period;
-* barriers: a reading below ``threshold`` x expected progress means blocked: hop at the
-  barrier drive for ``hop_steps`` periods.
+* barriers: a reading below ``threshold`` x expected progress means blocked: hop at
+  ``hop_voltage_v`` for ``hop_steps`` periods; blocked again right after (the barrier
+  is higher than that hop clears), run at ``bounce_voltage_v`` for ``hop_steps``
+  periods to bounce over it, and keep alternating until a reading shows progress.
 
 With today's presets the cheapest gait on smooth ground is a low-voltage run, so the rule
 hops only at barriers and on ground that slows running; with hopping cheaper per metre
@@ -41,6 +43,7 @@ PLANNER_SPACE = {
     "threshold": (0.05, 0.9),
     "hop_steps": (1, 3),
     "hop_voltage_v": (100.0, 200.0),
+    "bounce_voltage_v": (80.0, 200.0),
     "adapt": (0.05, 0.9),
     "relax": (0.0, 0.5),
 }
@@ -71,6 +74,7 @@ class BudgetPlanner(Policy):
             "threshold": 0.3,
             "hop_steps": 1,
             "hop_voltage_v": 200.0,
+            "bounce_voltage_v": 150.0,
             "adapt": 0.3,
             "relax": 0.2,
             **tuned_parameters("planner", cfg),
@@ -83,15 +87,17 @@ class BudgetPlanner(Policy):
         drives = [(f_run, v) for v in RUN_VOLTAGES if v <= v_max]
         self.n_run = len(drives)
         drives += [(f_hop, v) for v in HOP_VOLTAGES if v <= v_max]
-        barrier = (f_hop, min(float(params["hop_voltage_v"]), v_max))
-        drives.append(barrier)
+        drives.append((f_run, min(float(params["bounce_voltage_v"]), v_max)))
+        drives.append((f_hop, min(float(params["hop_voltage_v"]), v_max)))
         self.menu = flat_menu(cfg.robot.name, drives)
-        self.barrier_index = len(drives) - 1
+        self.barrier_index = len(drives) - 1  # the barrier hop
+        self.bounce_index = len(drives) - 2  # the bouncing run
         self._actions = self.actions.encode(self.menu.frequency_hz, self.menu.voltage_v)
         self.reader = Reader(cfg, backward_reference)
         self.period = cfg.control_period_s
         self.expected_mm = self.menu.speed_mps * self.period * 1e3
         self.is_run = np.arange(len(drives)) < self.n_run
+        self.lag = 2 if self.reader.has_camera else 1  # calls from a choice to its reading
         self.reset()
 
     def reset(self, seed: int | None = None, n_envs: int = 1) -> None:
@@ -100,6 +106,8 @@ class BudgetPlanner(Policy):
         self._pos = np.zeros(n_envs)
         self._ratio = np.ones(n_envs)
         self._timer = np.zeros(n_envs, dtype=np.int64)
+        self._attempt = np.zeros(n_envs, dtype=np.int64)
+        self._since = np.full(n_envs, 99, dtype=np.int64)  # periods since a barrier action
         self._chosen = np.full((n_envs, 2), self.barrier_index, dtype=np.int64)
 
     def _act(self, obs, info):
@@ -112,15 +120,27 @@ class BudgetPlanner(Policy):
         self._pos[starts] = 0.0
         self._ratio[starts] = 1.0
         self._timer[starts] = 0
+        self._attempt[starts] = 0
+        self._since[starts] = 99
         last = self._chosen[:, 1]  # drive of the period just simulated
         before = self._chosen[:, 0]  # drive of the period before
         scale = np.where(self.is_run[last], self._ratio, 1.0)
-        blocked = np.zeros(n, dtype=bool)
+        action = np.array([self.barrier_index, self.bounce_index])
         if self.reader.has_camera:
+            # the camera reading is of the period before the last one
+            ref = before
             measured = self._calls >= 2
-            fraction = self.reader.progress_fraction(obs, self.expected_mm[before])
-            blocked = measured & (fraction < p["threshold"]) & (self._timer == 0)
-            learn = measured & ~blocked & self.is_run[before]
+            # a travel reading taken just before a barrier action began is already handled
+            stale = np.isin(last, action)
+        else:
+            ref = last
+            measured = self._calls >= 1
+            stale = np.zeros(n, dtype=bool)
+        fraction = self.reader.progress_fraction(obs, self.expected_mm[ref])
+        travel = measured & ~np.isin(ref, action) & ~stale
+        blocked = travel & (fraction < p["threshold"]) & (self._timer == 0)
+        if self.reader.has_camera:
+            learn = travel & ~blocked & self.is_run[ref]
             obs_ratio = np.clip(fraction, 0.0, 2.0)
             self._ratio = np.where(
                 learn, (1 - p["adapt"]) * self._ratio + p["adapt"] * obs_ratio, self._ratio
@@ -129,9 +149,6 @@ class BudgetPlanner(Policy):
             ahead = np.where(self._calls >= 1, self.expected_mm[last] * scale, 0.0)
             self._pos = camera + ahead
         else:
-            measured = self._calls >= 1
-            fraction = self.reader.progress_fraction(obs, self.expected_mm[last])
-            blocked = measured & (fraction < p["threshold"]) & (self._timer == 0)
             moved = np.where(measured & ~blocked, self.expected_mm[last] * scale, 0.0)
             self._pos = self._pos + moved
         not_running = ~self.is_run[last] & (self._calls >= 1)
@@ -139,10 +156,16 @@ class BudgetPlanner(Policy):
             not_running, self._ratio + p["relax"] * (1.0 - self._ratio), self._ratio
         )
         choice = self._budget_choice(obs)
+        # blocked again on the first travel readings after a barrier action: the next
+        # attempt (hop, bouncing run, hop, ...); after a clear stretch: a hop first
+        again = blocked & (self._since <= self.lag + 1)
+        self._attempt = np.where(blocked, np.where(again, self._attempt + 1, 0), self._attempt)
         self._timer[blocked] = int(round(p["hop_steps"]))
-        hop = self._timer > 0
-        self._timer[hop] -= 1
-        choice = np.where(hop, self.barrier_index, choice)
+        acting = self._timer > 0
+        self._timer[acting] -= 1
+        barrier_drive = np.where(self._attempt % 2 == 0, self.barrier_index, self.bounce_index)
+        choice = np.where(acting, barrier_drive, choice)
+        self._since = np.where(acting, 0, self._since + 1)
         self._chosen[:, 0] = self._chosen[:, 1]
         self._chosen[:, 1] = choice
         self._calls += 1
@@ -162,10 +185,12 @@ class BudgetPlanner(Policy):
         ratio = np.where(self.is_run[None, :], self._ratio[:, None], 1.0)
         speed = self.menu.speed_mps[None, :] * 1e3 * ratio  # (n, drives) mm/s
         cost = self.menu.energy_per_m_j[None, :] / np.maximum(ratio, 1e-3)
-        cost[:, self.barrier_index] = np.inf  # the barrier drive is not a travel gait
+        cost[:, self.barrier_index] = np.inf  # the barrier drives are no travel gaits
+        cost[:, self.bounce_index] = np.inf
         fast_enough = speed >= needed[:, None]
         cheapest = np.argmin(np.where(fast_enough, cost, np.inf), axis=1)
         speed_ok = speed.copy()
         speed_ok[:, self.barrier_index] = -np.inf
+        speed_ok[:, self.bounce_index] = -np.inf
         fastest = np.argmax(speed_ok, axis=1)
         return np.where(fast_enough.any(axis=1), cheapest, fastest)

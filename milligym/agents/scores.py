@@ -189,6 +189,20 @@ class EntryResult:
         return out
 
 
+def references(entry: SuiteEntry, fixed_kwargs: dict | None = None) -> tuple:
+    """(oracle episodes, best fixed drive, its episodes, the search summary) of ``entry``
+    - the same for every entry with its :attr:`~SuiteEntry.dynamics_key`."""
+    seeds = list(entry.seeds)
+    oracle_cfg = TaskConfig(**entry.oracle_kwargs).resolved()
+    oracle = play(make_policy("oracle", oracle_cfg), entry.oracle_kwargs, seeds)
+    drive, fixed, search = best_fixed_drive(
+        {k: v for k, v in entry.env_kwargs.items() if k != "sensor_noise"},
+        seeds,
+        **(fixed_kwargs or {}),
+    )
+    return oracle, drive, fixed, search
+
+
 def evaluate_entry(
     entry: SuiteEntry,
     policies: tuple[str, ...] = HAND_CODED,
@@ -205,14 +219,7 @@ def evaluate_entry(
     seeds = list(entry.seeds)
     key = entry.dynamics_key
     if key not in shared:
-        oracle_cfg = TaskConfig(**entry.oracle_kwargs).resolved()
-        oracle = play(make_policy("oracle", oracle_cfg), entry.oracle_kwargs, seeds)
-        drive, fixed, search = best_fixed_drive(
-            {k: v for k, v in entry.env_kwargs.items() if k != "sensor_noise"},
-            seeds,
-            **(fixed_kwargs or {}),
-        )
-        shared[key] = (oracle, drive, fixed, search)
+        shared[key] = references(entry, fixed_kwargs)
     oracle, drive, fixed, search = shared[key]
     config = TaskConfig(**entry.env_kwargs).resolved()
     episodes: dict[str, Episodes] = {}
@@ -241,25 +248,36 @@ def evaluate_entry(
     return result
 
 
-def run_suite(entries, policies=HAND_CODED, progress: bool = True, **kw) -> list[EntryResult]:
+def run_suite(
+    entries,
+    policies=HAND_CODED,
+    progress: bool = True,
+    cache: Path | None = None,
+    **kw,
+) -> list[EntryResult]:
+    """:func:`evaluate_entry` for every entry, sharing the references between entries
+    with equal dynamics; ``cache`` keeps them in a pickle file across runs."""
+    import pickle
+
     shared: dict = {}
+    if cache is not None and Path(cache).is_file():
+        shared = pickle.loads(Path(cache).read_bytes())
     results = []
     for entry in entries:
         started = time.perf_counter()
+        known = entry.dynamics_key in shared
         res = evaluate_entry(entry, policies, shared=shared, **kw)
+        if cache is not None and not known:
+            Path(cache).write_bytes(pickle.dumps(shared))
         results.append(res)
         if progress:
             row = res.row()
-            print(
-                f"{entry.name}: "
-                + ", ".join(
-                    f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}"
-                    for k, v in row.items()
-                    if k != "entry"
-                )
-                + f" ({time.perf_counter() - started:.0f} s)",
-                flush=True,
+            text = ", ".join(
+                f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}"
+                for k, v in row.items()
+                if k != "entry"
             )
+            print(f"{entry.name}: {text} ({time.perf_counter() - started:.0f} s)", flush=True)
     return results
 
 
@@ -272,6 +290,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=None, help="override episodes per entry")
     parser.add_argument("--robot", action="append", help="only these robots")
     parser.add_argument("--out", type=Path, default=None, help="write the results as JSON")
+    parser.add_argument(
+        "--cache", type=Path, default=None, help="keep the oracle / best-fixed episodes here"
+    )
+    parser.add_argument(
+        "--references-only", action="store_true", help="measure only oracle and best fixed"
+    )
     args = parser.parse_args(argv)
     entries = tuple(e for name in (args.suite or ["standard"]) for e in get_suite(name))
     if args.robot:
@@ -280,7 +304,7 @@ def main(argv: list[str] | None = None) -> int:
         entries = tuple(
             SuiteEntry(e.name, e.env_kwargs, e.seed_base, args.episodes) for e in entries
         )
-    results = run_suite(entries)
+    results = run_suite(entries, () if args.references_only else HAND_CODED, cache=args.cache)
     if args.out is not None:
         atomic_write_json(args.out, [asdict(r) for r in results])
     return 0

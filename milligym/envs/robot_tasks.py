@@ -87,7 +87,17 @@ ROBOT_TASKS: dict[str, RobotTask] = {
         ),
         budget_speed_mps=(0.015, 0.045),
         fastest_energy_per_m_j=1.13,
-        source="provisional",
+        source=(
+            "barrier heights: `python benchmarks/barrier_pass.py --v1 --robot biped --heights "
+            "0.3,0.5,0.7,1.0,1.3 --seeds 8 --seconds 3` (the 60 V run passes none above 0.3 "
+            "mm; a hop needs 100 / 120 / 140 / 180 / 200 V for 0.3 / 0.5 / 0.7 / 1.0 / 1.3 "
+            "mm); rough and patches: `python benchmarks/terrain_response.py --robot biped "
+            "--seeds 8 --window-s 3` (30-100 um slows the 60 V run from 35 to 21-4 mm/s and "
+            "raises it from 0.36 to 0.60-3.0 mJ/mm, the 200 V hop stays at 16-17 mm/s and "
+            "0.45 mJ/mm); budget speeds: the 200 V hop's 17 mm/s to 1.3 x the gait map's "
+            "optimal run (34 mm/s); fastest drive 216 Hz / 200 V: 1.13 mJ/mm "
+            "(docs/gait_map/gait_map_biped.csv)"
+        ),
     ),
     "quadruped": RobotTask(
         robot="quadruped",
@@ -106,7 +116,16 @@ ROBOT_TASKS: dict[str, RobotTask] = {
         ),
         budget_speed_mps=(0.04, 0.15),
         fastest_energy_per_m_j=1.36,
-        source="provisional",
+        source=(
+            "barrier heights: `python benchmarks/barrier_pass.py --v1 --robot quadruped "
+            "--heights 0.3,0.6,0.9 --seeds 8 --seconds 3` (hops need 140 / 180 V for 0.3 / 0.6 "
+            "mm and mostly fail at 0.9 mm, where a 100 V run bounces over for ~43 mJ); rough "
+            "and patches: `python benchmarks/terrain_response.py --robot quadruped --seeds 8 "
+            "--window-s 3` (roughness slows running 2-10x, hops on carpet and rubber are the "
+            "cheapest gait, hops on metal the dearest); budget speeds: the 200 V hop's 41 mm/s "
+            "to 1.5 x the gait map's optimal run (96 mm/s); fastest drive 381 Hz / 190 V: "
+            "1.36 mJ/mm (docs/gait_map/gait_map_quadruped.csv)"
+        ),
     ),
     "hexapod": RobotTask(
         robot="hexapod",
@@ -125,7 +144,15 @@ ROBOT_TASKS: dict[str, RobotTask] = {
         ),
         budget_speed_mps=(0.05, 0.19),
         fastest_energy_per_m_j=2.27,
-        source="provisional",
+        source=(
+            "barrier heights: `python benchmarks/barrier_pass.py --v1 --robot hexapod "
+            "--heights 0.3,0.6,0.9 --seeds 8 --seconds 3` (hops need 140 / 180 V for 0.3 / 0.6 "
+            "mm and mostly fail at 0.9 mm, where a 100 V run bounces over for ~82 mJ); rough "
+            "and patches: `python benchmarks/terrain_response.py --robot hexapod --seeds 8 "
+            "--window-s 3`; budget speeds: the 140 V hop's 41 mm/s (x 1.2) to 1.45 x the gait "
+            "map's optimal run (130 mm/s); fastest drive 381 Hz / 200 V: 2.27 mJ/mm "
+            "(docs/gait_map/gait_map_hexapod.csv)"
+        ),
     ),
 }
 
