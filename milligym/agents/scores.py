@@ -29,6 +29,7 @@ import numpy as np
 from milligym._io import atomic_write_json
 from milligym.agents.play import Episodes, play, play_constant
 from milligym.agents.registry import make_policy
+from milligym.analysis.gait_map import load_optimal, optimal_excitations
 from milligym.envs.actions import grid_values
 from milligym.envs.suites import SUITES, SuiteEntry, get_suite
 from milligym.envs.task import TaskConfig
@@ -129,6 +130,24 @@ def fixed_grid(config: TaskConfig, shape: tuple[int, int] = FIXED_GRID) -> np.nd
     return np.array(drives)
 
 
+def gait_map_drives(config: TaskConfig) -> np.ndarray:
+    """The drives a fixed gait would use besides the grid: every local maximum of the
+    robot's gait map (both regimes) and voltage ladders (every 10 V) at its optimal
+    running and hopping frequencies - the running gait lives in a narrow frequency band
+    the log-spaced grid can miss."""
+    robot = config.robot
+    best = optimal_excitations(robot.name, robot)
+    summary = load_optimal(robot.name) or {}
+    drives = [tuple(d) for d in best.values()]
+    for regime in (summary.get("local_maxima") or {}).values():
+        drives += [(e["frequency_hz"], e["voltage_v"]) for e in regime]
+    v_lo, v_hi = config.voltage_range_v
+    ladder = np.arange(10.0, v_hi + 1e-9, 10.0)
+    for f in (best["running"][0], best["hopping"][0]):
+        drives += [(f, float(v)) for v in ladder if v >= v_lo]
+    return np.unique(np.array(drives, dtype=float), axis=0)
+
+
 def best_fixed_drive(
     env_kwargs: dict,
     seeds,
@@ -138,15 +157,22 @@ def best_fixed_drive(
     finalists: int = 12,
     extra_drives: tuple[tuple[float, float], ...] = (),
 ) -> tuple[tuple[float, float], Episodes, dict]:
-    """The best constant drive of the whole action grid on ``seeds`` (by mean return).
+    """The best constant drive on ``seeds`` (by mean return) of the whole action grid,
+    the robot's gait-map drives (:func:`gait_map_drives`) and ``extra_drives``.
 
-    Every grid drive (plus ``extra_drives``) plays the first ``screen_episodes`` seeds;
-    the ``finalists`` best then play all seeds and the best of those wins. Returns
-    (drive, its episodes, a summary of the search).
+    Every candidate plays the first ``screen_episodes`` seeds; the ``finalists`` best then
+    play all seeds and the best of those wins. Returns (drive, its episodes, a summary of
+    the search).
     """
     seeds = list(seeds)
     config = TaskConfig(**{"version": "v1", **env_kwargs}).resolved()
-    drives = np.concatenate([fixed_grid(config, shape), np.asarray(extra_drives).reshape(-1, 2)])
+    drives = np.concatenate(
+        [
+            fixed_grid(config, shape),
+            gait_map_drives(config),
+            np.asarray(extra_drives, dtype=float).reshape(-1, 2),
+        ]
+    )
     screen = play_constant(drives, env_kwargs, seeds[:screen_episodes])
     ranked = sorted(screen.items(), key=lambda kv: -kv[1].mean_return)
     top = np.array([d for d, _ in ranked[:finalists]])
