@@ -203,7 +203,7 @@ class PlanningOracle(Policy):
         for lane, snap in enumerate(snaps):
             model = self._models[lane]
             speeds, energies = self._menus[lane]
-            y = float(snap.state.x[K.X_Y]) - snap.start_y_m
+            y = snap.com_y_m - snap.start_y_m
             d = snap.goal_y_m - snap.start_y_m
             lengths = model.lengths(y, d)[None, :]
             n_bar = model.barriers_ahead(y, d)

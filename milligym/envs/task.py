@@ -207,6 +207,7 @@ class LaneSnapshot:
     ``steps == 0`` marks the start of an episode)."""
 
     state: LaneState
+    com_y_m: float
     robot: Robot
     terrain: Terrain
     course: Course
@@ -225,7 +226,7 @@ class LaneSnapshot:
             and np.array_equal(self.state.ix, other.state.ix)
             and self.state.foot_y_m == other.state.foot_y_m
         )
-        rest = ("robot", "terrain", "course", "start_y_m", "goal_y_m", "steps")
+        rest = ("com_y_m", "robot", "terrain", "course", "start_y_m", "goal_y_m", "steps")
         rest += ("budget_steps", "control_period_s", "energy_j")
         return same_state and all(getattr(self, k) == getattr(other, k) for k in rest)
 
@@ -861,10 +862,12 @@ class GaitTask:
         """:class:`LaneSnapshot` of each lane (object array), for planning oracles."""
         idx = np.arange(self.n_lanes) if lanes is None else np.asarray(lanes, dtype=np.int64)
         out = np.empty(len(idx), dtype=object)
+        com_y = self.sim.com_position_m()[:, 0]
         for k, lane in enumerate(idx):
             lane = int(lane)
             out[k] = LaneSnapshot(
                 state=self.sim.snapshot(lane),
+                com_y_m=float(com_y[lane]),
                 robot=self.lane_robots[lane],
                 terrain=self.sim.terrains[lane],
                 course=self.courses[lane],

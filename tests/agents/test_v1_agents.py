@@ -232,3 +232,30 @@ def test_standard_suite_is_every_robot_sensing_and_randomisation():
         get_suite("hard")
     with pytest.raises(ValueError, match="unknown v1 robot 'table2'"):
         standard_suite(robots=("table2",))
+
+
+def test_snapshot_restore_continues_bit_for_bit():
+    env = gym.make("MilliGait-v1", obs_mode="privileged", randomize=True)
+    _, info = env.reset(seed=7)
+    for _ in range(3):
+        _, _, _, _, info = env.step(env.unwrapped.to_normalized(216.4, 100.0))
+    snap = info["privileged_state"]
+    task = env.unwrapped.task
+    stats = task.sim.advance(216.4, 120.0, 0.5).copy()
+    after = task.sim.com_position_m()
+    from milligym.physics import BatchSimulator
+
+    clone = BatchSimulator(
+        ["biped"] * 3, None, max_segments=task.max_segments, max_surfaces=task.max_surfaces
+    )
+    clone.set_lane(0, robot=snap.robot, terrain=snap.terrain)
+    clone.copy_lane(0, [1, 2])
+    clone.restore([0, 1, 2], snap.state)
+    assert clone.com_position_m()[0, 0] == snap.com_y_m
+    out = clone.advance(216.4, 120.0, 0.5)
+    np.testing.assert_array_equal(out[2], stats[0])
+    np.testing.assert_array_equal(clone.com_position_m()[1], after[0])
+    clone.copy_state([1], [0])
+    np.testing.assert_array_equal(clone.snapshot(0).x, clone.snapshot(1).x)
+    with pytest.raises(ValueError, match="state must hold x of shape"):
+        clone.restore(0, snap.state._replace(x=snap.state.x[:3]))
