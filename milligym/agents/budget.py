@@ -15,6 +15,8 @@ needs, and takes the cheapest drive of its flat-ground menu (the nominal robot's
   inverse) - on rough ground running slows, hopping does not, so a slow ratio makes the
   hop the cheaper choice; while not running the ratio relaxes back towards 1 by
   ``relax`` per period;
+* floor: running drives below ``min_run_voltage_v`` are never chosen (the cheap runs
+  stall at barriers; the floor trades their savings against those stalls);
 * barriers: a reading below ``threshold`` x expected progress means blocked: hop at
   ``hop_voltage_v`` for ``hop_steps`` periods; blocked again right after (the barrier
   is higher than that hop clears), run at ``bounce_voltage_v`` for ``hop_steps``
@@ -46,7 +48,24 @@ PLANNER_SPACE = {
     "bounce_voltage_v": (80.0, 200.0),
     "adapt": (0.05, 0.9),
     "relax": (0.0, 0.5),
+    "min_run_voltage_v": (20.0, 200.0),
 }
+#: starting candidates of the tuner: no reserve, running never below a fast voltage
+PLANNER_WARM_STARTS = tuple(
+    {
+        "margin_s": 0.0,
+        "margin_fraction": 0.0,
+        "margin_s_per_m": 0.0,
+        "threshold": 0.3,
+        "hop_steps": 1,
+        "hop_voltage_v": 200.0,
+        "bounce_voltage_v": 150.0,
+        "adapt": 0.3,
+        "relax": 0.2,
+        "min_run_voltage_v": v,
+    }
+    for v in (60.0, 100.0, 120.0, 150.0)
+)
 RUN_VOLTAGES = tuple(range(20, 201, 10))
 HOP_VOLTAGES = (120.0, 160.0, 200.0)
 
@@ -77,6 +96,7 @@ class BudgetPlanner(Policy):
             "bounce_voltage_v": 150.0,
             "adapt": 0.3,
             "relax": 0.2,
+            "min_run_voltage_v": 20.0,
             **tuned_parameters("planner", cfg),
             **{k: v for k, v in overrides.items() if v is not None},
         }
@@ -97,6 +117,8 @@ class BudgetPlanner(Policy):
         self.period = cfg.control_period_s
         self.expected_mm = self.menu.speed_mps * self.period * 1e3
         self.is_run = np.arange(len(drives)) < self.n_run
+        # travel runs below the floor voltage are never chosen (they stall at barriers)
+        self.travel = ~self.is_run | (self.menu.voltage_v >= float(params["min_run_voltage_v"]))
         self.lag = 2 if self.reader.has_camera else 1  # calls from a choice to its reading
         self.reset()
 
@@ -187,6 +209,7 @@ class BudgetPlanner(Policy):
         cost = self.menu.energy_per_m_j[None, :] / np.maximum(ratio, 1e-3)
         cost[:, self.barrier_index] = np.inf  # the barrier drives are no travel gaits
         cost[:, self.bounce_index] = np.inf
+        cost[:, ~self.travel] = np.inf
         fast_enough = speed >= needed[:, None]
         cheapest = np.argmin(np.where(fast_enough, cost, np.inf), axis=1)
         speed_ok = speed.copy()

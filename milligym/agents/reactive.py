@@ -23,9 +23,21 @@ REACTIVE_SPACE = {
     "run_voltage_v": (20.0, 200.0),
     "hop_voltage_v": (80.0, 200.0),
     "window_steps": (1, 3),
-    "threshold": (0.05, 0.9),
+    "threshold": (0.0, 0.9),
     "hop_steps": (1, 4),
 }
+#: starting candidates of the tuner: constant runs that (almost) never hop - the tuned
+#: switcher starts from the best fixed drive's neighbourhood and can only improve on it
+REACTIVE_WARM_STARTS = tuple(
+    {
+        "run_voltage_v": v,
+        "hop_voltage_v": 200.0,
+        "window_steps": 1,
+        "threshold": 0.0,
+        "hop_steps": 1,
+    }
+    for v in (100.0, 120.0, 150.0)
+)
 
 
 class ReactiveSwitcher(Policy):

@@ -185,7 +185,8 @@ def test_tuner_writes_its_entry(tmp_path):
     data = json.loads(path.read_text())
     entry = data["reactive"]["biped"]["tracked"]["nominal"]
     assert entry["command"].startswith("python -m milligym.agents.tune")
-    assert entry["training_mean_return"] == pytest.approx(res.score)
+    assert entry["validation_mean_return"] == pytest.approx(res.score)
+    assert "search_mean_return" in entry
     cfg = v1(course=SHORT)
     assert tuned_parameters("reactive", cfg, path) == res.parameters
     assert tuned_entry("planner", cfg, path) is None
