@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 
@@ -90,6 +91,14 @@ def lane_state(x: np.ndarray, ix: np.ndarray, lane: int) -> dict[str, object]:
         "segment": int(ix[lane, K.I_SEG]),
         "drive_v": float(x[lane, K.X_VCMD]),
     }
+
+
+class LaneState(NamedTuple):
+    """One lane's dynamic state (:meth:`BatchSimulator.snapshot`): the kernel's float and
+    int state rows (the foot's position is a row of ``x``)."""
+
+    x: np.ndarray
+    ix: np.ndarray
 
 
 class BatchSimulator:
@@ -222,6 +231,45 @@ class BatchSimulator:
         ix[lane, K.I_MODE] = K.STICK
         ix[lane, K.I_SLIP] = 1
         ix[lane, K.I_SEG] = k_seg
+
+    # ------------------------------------------------------------------ state copies
+    def snapshot(self, lane: int) -> LaneState:
+        """The dynamic state of lane ``lane`` (a copy): restoring it into a lane with the
+        same robot and terrain continues the trajectory bit for bit."""
+        return LaneState(x=self.x[lane].copy(), ix=self.ix[lane].copy())
+
+    def restore(self, lanes: Sequence[int] | np.ndarray | int, state: LaneState) -> None:
+        """Write ``state`` (from :meth:`snapshot`) into ``lanes``; their robot and terrain
+        stay as set (give them the snapshot's with :meth:`set_lane` or
+        :meth:`copy_lane`)."""
+        idx = np.atleast_1d(np.asarray(lanes, dtype=np.int64))
+        if state.x.shape != (K.NX,) or state.ix.shape != (K.NI,):
+            raise ValueError(
+                f"state must hold x of shape ({K.NX},) and ix of shape ({K.NI},), got "
+                f"{state.x.shape} and {state.ix.shape}"
+            )
+        self.x[idx] = state.x
+        self.ix[idx] = state.ix
+
+    def copy_state(
+        self, sources: Sequence[int] | np.ndarray, targets: Sequence[int] | np.ndarray
+    ) -> None:
+        """Copy the dynamic state of lanes ``sources`` onto lanes ``targets`` (pairwise;
+        the targets must hold the same robot and terrain as their sources)."""
+        src = np.asarray(sources, dtype=np.int64)
+        dst = np.asarray(targets, dtype=np.int64)
+        self.x[dst] = self.x[src]
+        self.ix[dst] = self.ix[src]
+
+    def copy_lane(self, source: int, lanes: Sequence[int] | np.ndarray) -> None:
+        """Give ``lanes`` the robot and terrain of lane ``source`` (table rows copied, no
+        recomputation); their states are not touched."""
+        idx = np.atleast_1d(np.asarray(lanes, dtype=np.int64))
+        for table in (*self._tables, *self._ground):
+            table[idx] = table[source]
+        for lane in idx:
+            self.robots[int(lane)] = self.robots[source]
+            self.terrains[int(lane)] = self.terrains[source]
 
     def check_drive(
         self, frequency_hz: np.ndarray, voltage_v: np.ndarray, duration_s: np.ndarray
