@@ -143,6 +143,10 @@ class MilliGaitEnv(gym.Env):
                 f"render_mode must be one of {self.metadata['render_modes']} or "
                 f"None, got {render_mode!r}"
             )
+        if render_mode == "human":
+            from milligym.envs.render import Renderer
+
+            Renderer.check_display()
         config = TaskConfig(
             robot=robot,
             course=course,

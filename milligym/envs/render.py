@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import sys
 from typing import Any
 
 import numpy as np
@@ -22,6 +24,10 @@ COLOURS = {
     "text": (20, 20, 20),
     "foot": (200, 60, 40),
 }
+
+
+#: matplotlib backends that draw to files or memory only
+NON_INTERACTIVE_BACKENDS = frozenset({"agg", "cairo", "pdf", "pgf", "ps", "svg", "template"})
 
 
 class Renderer:
@@ -87,6 +93,28 @@ class Renderer:
         )
         draw.multiline_text((8, 6), hud, fill=COLOURS["text"])
         return np.asarray(image, dtype=np.uint8)
+
+    @staticmethod
+    def check_display() -> None:
+        """Raise ``RuntimeError`` if ``render_mode="human"`` could show nothing: no
+        display (Linux without ``DISPLAY`` / ``WAYLAND_DISPLAY``) or a non-interactive
+        matplotlib backend (frames would be drawn and silently thrown away)."""
+        headless = sys.platform.startswith("linux") and not (
+            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+        )
+        import matplotlib
+
+        backend = matplotlib.get_backend().lower()
+        batch_only = backend in NON_INTERACTIVE_BACKENDS or backend.startswith("module://")
+        if headless or batch_only:
+            why = "no display (DISPLAY and WAYLAND_DISPLAY are unset)" if headless else (
+                f"matplotlib's backend {backend!r} cannot open a window"
+            )
+            raise RuntimeError(
+                f"render_mode='human' needs a window, but there is {why}; use "
+                "render_mode='rgb_array' (frames as arrays, e.g. with "
+                "gymnasium.wrappers.RecordVideo) or run where a display is available"
+            )
 
     def show(self, frame: np.ndarray) -> None:
         """Display a frame in a window (``render_mode="human"``; needs a display)."""

@@ -397,3 +397,21 @@ def test_finite_numbers_in_the_summary():
     from milligym._io import json_safe
 
     assert json_safe({"a": [math.nan, 1.0, -math.inf]}) == {"a": [None, 1.0, None]}
+
+
+def test_human_rendering_without_a_display_is_a_clear_error(monkeypatch):
+    """render_mode='human' on a headless machine: an error saying why and what to use,
+    not frames drawn into a non-interactive backend and thrown away."""
+    import gymnasium as gym
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(RuntimeError, match="rgb_array"):
+        gym.make("MilliGait-v0", render_mode="human")
+    monkeypatch.setenv("DISPLAY", ":0")
+    monkeypatch.setenv("MPLBACKEND", "agg")
+    import matplotlib
+
+    monkeypatch.setattr(matplotlib, "get_backend", lambda: "agg")
+    with pytest.raises(RuntimeError, match="'agg' cannot open a window"):
+        gym.make("MilliGait-v0", render_mode="human")
