@@ -88,6 +88,16 @@ def sagittal_biped(
     return robot.replace(source="sagittal_biped family (milligym.physics.module_families)")
 
 
+#: ``python -m milligym.calibrate --family biped_modules --generations 10 --population 16
+#: --seeds 4`` (J = 0.97, 160 candidates, 411 s; docs/calibration/fit_biped_modules.md)
+BIPED_MODULES_FIT = dict(
+    gain_scale=0.9260504635511314,
+    flange_reach=0.9370923748850136,
+    flange_clearance_mm=0.42874811875425245,
+    pitch_inertia_scale=0.9080019863973297,
+    tumble_angle_deg=12.0,
+)
+
 SAGITTAL_BIPED_PARAMETERS = (
     Parameter("gain_scale", 0.8, 1.25, 1.0),
     Parameter("flange_reach", 0.5, 1.0, 1.0),

@@ -16,6 +16,7 @@ from milligym.physics.families import (
     multi_leg_quadruped,
     two_mode_biped,
 )
+from milligym.physics.module_families import BIPED_MODULES_FIT, sagittal_biped
 from milligym.physics.paper import mems, table2
 from milligym.physics.robot import Robot
 from milligym.physics.sagittal import SagittalRobot, split_symmetric
@@ -85,14 +86,18 @@ PRESETS: dict[str, Callable[[], Robot]] = {
 
 
 def biped_modules() -> SagittalRobot:
-    """Provisional sagittal biped: the calibrated ``biped`` as one module under the CoM.
+    """The sagittal biped calibrated to the paper's envelopes (``BIPED_MODULES_FIT``).
 
-    ``split_symmetric(biped(), 1)`` with pitch free and flanges at the body ends (+/-5.5 mm)
-    0.3 mm above the feet (the paper's biped "receives some intentional aid from the
-    flanges extended in front and behind the legs", Sec. 5.1); feet 1.6 mm below the CoM
-    (half the 3.2 mm body height), J of the 11 x 3.2 mm box. Not calibrated.
+    One leg module under the CoM (the shared PZT keeps the legs in step), pitch free,
+    flanges near the body ends above the feet, fitted to ``paper_biped_modules``: the
+    paper's biped points plus its envelopes (top speed at most 42.5 mm/s over the whole
+    1-400 Hz x 20-200 V drive range, CoM at most 1.25 mm at 300-1000 Hz, no tumbling at
+    the paper's drives). Measured on the fit (4 realisations, docs/calibration/
+    fit_biped_modules.md): 40.2 mm/s at 216 Hz/100 V, tumbling at >= 140 V from 50 Hz
+    up; misses: 20.5 mm/s at the paper's 200 Hz/100 V (paper 33.4), a 0.90 mm hop at
+    2 Hz/160 V (paper 1.3) and the hop still 4 % dearer per metre than the run.
     """
-    return split_symmetric(biped(), 1, flanges=True, name="biped_modules")
+    return sagittal_biped(**BIPED_MODULES_FIT, name="biped_modules")
 
 
 def quadruped_modules() -> SagittalRobot:
