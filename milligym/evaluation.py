@@ -164,8 +164,10 @@ def play_chunk(chunk: EpisodeChunk) -> tuple[dict[str, list], dict[str, list]]:
             dist = float(info["distance_m"][lane])
             energy = float(info["episode_energy_j"][lane])
             robot = task.lane_robots[lane]
-            result["success"][lane] = float(term[lane])
-            result["time_to_goal_s"][lane] = length[lane] * period if term[lane] else np.nan
+            # arrival (v1: within the budget), not merely a terminated episode
+            success = bool(info["is_success"][lane])
+            result["success"][lane] = float(success)
+            result["time_to_goal_s"][lane] = length[lane] * period if success else np.nan
             result["distance_mm"][lane] = dist * 1e3
             result["energy_mj"][lane] = energy * 1e3
             result["energy_per_m_j"][lane] = energy / dist if dist > 1e-4 else np.nan
@@ -235,7 +237,7 @@ def evaluate(
     episodes: int = 100,
     seed_base: int = HELD_OUT_SEED_BASE,
     max_episode_steps: int | None = None,
-    env_id: str = "MilliGait-v0",
+    env_id: str = "MilliGait-v1",
     out_dir: str | Path | None = None,
     overwrite: bool = False,
     progress: bool = True,
@@ -259,11 +261,15 @@ def evaluate(
     from milligym.backends import using_backend
     from milligym.envs.options import episode_steps, split_env_kwargs
     from milligym.envs.task import TaskConfig
+    from milligym.registration import registered_kwargs
 
     if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
         raise ValueError(f"episodes must be a positive integer, got {episodes!r}")
     seeds.check_evaluation_seeds(seed_base, episodes, "seed_base")
     env_kwargs, steps_in_kwargs = split_env_kwargs(env_id, dict(env_kwargs or {}))
+    # the episodes run on vector envs built from these kwargs: the id's own (v1's
+    # version tag) must be among them
+    env_kwargs = {**registered_kwargs(env_id), **env_kwargs}
     if max_episode_steps is not None and steps_in_kwargs is not None:
         if max_episode_steps != steps_in_kwargs:
             raise ValueError(
@@ -275,7 +281,7 @@ def evaluate(
         isinstance(explicit, bool) or not isinstance(explicit, int) or explicit < 1
     ):
         raise ValueError(f"max_episode_steps must be a positive integer, got {explicit!r}")
-    max_episode_steps = episode_steps(env_id, TaskConfig(**env_kwargs), explicit)
+    max_episode_steps = episode_steps(env_id, env_kwargs, explicit)
     out_path = Path(out_dir) if out_dir is not None else None
     if out_path is not None:
         if (out_path / "results.json").exists() and not overwrite:

@@ -21,6 +21,14 @@ _ENTRY_POINTS = {
 }
 
 
+def registered_kwargs(env_id: str) -> dict:
+    """The keyword arguments ``gymnasium.make(env_id)`` passes to the env (e.g. the v1
+    version tag); ``ValueError`` for an id that is not a MilliGait id."""
+    if env_id not in _ENTRY_POINTS:
+        raise ValueError(f"{env_id!r} is not a MilliGait id; known: {', '.join(_ENTRY_POINTS)}")
+    return dict(_ENTRY_POINTS[env_id][1])
+
+
 def register_envs() -> None:
     """Register every MilliGait id with Gymnasium (idempotent)."""
     from gymnasium.envs.registration import register, registry

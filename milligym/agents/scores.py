@@ -311,6 +311,31 @@ def run_suite(
     return results
 
 
+def _cell(result: EntryResult, name: str) -> str:
+    return f"{np.mean(result.returns[name]):.1f} ({100 * result.success[name]:.0f} %)"
+
+
+def suite_markdown(results: list[EntryResult]) -> str:
+    """The suite table (Markdown): per entry, every policy's mean return with its success
+    rate, the best fixed drive, the oracle, the headroom with its 95 % CI and each
+    policy's normalised score."""
+    if not results:
+        raise ValueError("no suite results to tabulate")
+    policies = [k for k in results[0].returns if k not in ("best_fixed", "oracle")]
+    head = ["entry", *policies, "best fixed", "oracle", "best hand-coded", "headroom [95 % CI]"]
+    head += [f"score {k}" for k in policies]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in results:
+        h = r.headroom
+        f_hz, v_v = r.best_fixed_drive
+        drive = f"{_cell(r, 'best_fixed')} @ {f_hz:.4g} Hz/{v_v:.4g} V"
+        row = [r.name, *(_cell(r, k) for k in policies), drive, _cell(r, "oracle")]
+        row += [h["best_hand_coded"], f"{h['value']:.2f} [{h['ci_low']:.2f}, {h['ci_high']:.2f}]"]
+        row += [f"{r.scores[k]['value']:.2f}" for k in policies]
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m milligym.agents.scores",
@@ -337,6 +362,8 @@ def main(argv: list[str] | None = None) -> int:
     results = run_suite(entries, () if args.references_only else HAND_CODED, cache=args.cache)
     if args.out is not None:
         atomic_write_json(args.out, [asdict(r) for r in results])
+    if not args.references_only:
+        print(suite_markdown(results))
     return 0
 
 

@@ -1,10 +1,17 @@
 """``milligym-evaluate`` / ``python evaluate.py``: benchmark policies on held-out seeds.
 
-Policies: ``naive`` (the paper's switcher), ``run``, ``hop`` (fixed optimal gaits),
-``random``, ``oracle`` (sees obstacles), or the path of a model, checkpoint or run folder
-saved by train.py (or rl-zoo3). Writes ``results.csv``, ``results.json``, ``metrics.png``
-and ``trajectories.png`` into ``--out`` and prints a table. Every option is checked before
-the first episode runs.
+``--env MilliGait-v1`` (the default): policies ``naive`` (the paper's switcher),
+``reactive`` (tuned reactive switcher), ``planner`` (budget rule), ``oracle`` (the
+planning oracle, privileged), ``constant:F:V``, ``random`` or the path of a model,
+checkpoint or run folder saved by train.py (or rl-zoo3); with the oracle among them the
+best fixed drive is searched on the same episodes and every policy gets its normalised
+score and the headroom (``scores.json``; ``--no-scores`` skips the search).
+``--suite standard``: the v1 standard suite (every robot x tracked / onboard x
+randomisation off / on). ``--env MilliGait-v0``: ``naive``, ``run``, ``hop``, ``random``,
+``oracle`` (sees obstacles) and its three-course suite.
+
+Writes ``results.csv``, ``results.json``, ``metrics.png`` and ``trajectories.png`` into
+``--out`` and prints a table. Every option is checked before the first episode runs.
 """
 
 from __future__ import annotations
@@ -12,6 +19,8 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+
+import numpy as np
 
 SUITE_COURSES = ("obstacles", "random", "mixed")
 
@@ -27,11 +36,27 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--policies",
         nargs="+",
-        default=["naive", "run", "hop", "random", "oracle"],
-        help="policy names or saved model paths",
+        default=None,
+        help="policy names or saved model paths (default: v1 naive reactive planner oracle; "
+        "v0 naive run hop random oracle)",
     )
-    parser.add_argument("--episodes", type=int, default=100, help="episodes per policy")
-    parser.add_argument("--env", default="MilliGait-v0", help="registered MilliGait env id")
+    parser.add_argument(
+        "--episodes",
+        type=int,
+        default=None,
+        help="episodes per policy (default 100; per suite entry: the suite's)",
+    )
+    parser.add_argument(
+        "--env",
+        default="MilliGait-v1",
+        choices=["MilliGait-v0", "MilliGait-v1"],
+        help="registered MilliGait env id",
+    )
+    parser.add_argument(
+        "--no-scores",
+        action="store_true",
+        help="v1: skip the best-fixed-drive search (no normalised scores or headroom)",
+    )
     parser.add_argument("--course", default=None, help="course name (default: the env's)")
     parser.add_argument("--robot", default=None, help="robot preset (default: the env's)")
     parser.add_argument("--randomize", action="store_true", help="domain randomisation on")
@@ -88,9 +113,28 @@ def _plan(args) -> dict:
     :func:`~milligym.evaluation.evaluate` before its first episode)."""
     from milligym import seeds
     from milligym._cli import check_output_folder, parse_key_values
+    from milligym.agents.registry import POLICY_NAMES, V1_POLICY_NAMES
     from milligym.envs.options import split_env_kwargs
 
+    v1 = args.env == "MilliGait-v1"
+    if args.policies is None:
+        args.policies = list(V1_POLICY_NAMES if v1 else POLICY_NAMES)
+    if args.episodes is not None and args.episodes < 1:
+        raise ValueError(f"--episodes must be a positive integer, got {args.episodes}")
+    if args.no_scores and not v1:
+        raise ValueError("--no-scores is a MilliGait-v1 option (v0 has no normalised score)")
     env_kwargs = parse_key_values(args.env_kwargs, "--env-kwargs")
+    if args.suite == "standard" and v1:
+        pairs = (("--course", args.course), ("--randomize", args.randomize))
+        pairs += (("--robot", args.robot), ("--env-kwargs", bool(env_kwargs)))
+        pairs += (("--max-episode-steps", args.max_episode_steps is not None),)
+        pairs += (("--seed-base", args.seed_base is not None),)
+        given = [name for name, on in pairs if on]
+        if given:
+            raise ValueError(
+                f"--suite standard (v1) runs its own robots, courses, randomisation and "
+                f"held-out seeds; {', '.join(given)} cannot be combined with it"
+            )
     if args.suite == "standard":
         pairs = (("--course", args.course), ("--randomize", args.randomize))
         given = [name for name, on in pairs if on]
@@ -118,11 +162,12 @@ def _plan(args) -> dict:
             )
         steps = args.max_episode_steps
     seed_base = seeds.HELD_OUT_SEED_BASE if args.seed_base is None else args.seed_base
-    seeds.check_evaluation_seeds(seed_base, max(args.episodes, 1))
-    if (args.out / "results.json").exists() and not args.overwrite:
-        raise ValueError(
-            f"{args.out / 'results.json'} exists; choose another --out or pass --overwrite"
-        )
+    if args.episodes is None and not (v1 and args.suite == "standard"):
+        args.episodes = 100
+    seeds.check_evaluation_seeds(seed_base, max(args.episodes or 1, 1))
+    first = "suite.json" if v1 and args.suite == "standard" else "results.json"
+    if (args.out / first).exists() and not args.overwrite:
+        raise ValueError(f"{args.out / first} exists; choose another --out or pass --overwrite")
     check_output_folder(args.out)
     return {"env_kwargs": env_kwargs, "max_episode_steps": steps, "seed_base": seed_base}
 
@@ -130,13 +175,14 @@ def _plan(args) -> dict:
 def _run(args, plan: dict, backend) -> int:
     from milligym import seeds
     from milligym.envs.options import episode_steps
-    from milligym.envs.task import TaskConfig
     from milligym.evaluation import evaluate, print_table
 
     env_kwargs, seed_base = plan["env_kwargs"], plan["seed_base"]
+    if args.suite == "standard" and args.env == "MilliGait-v1":
+        return run_v1_suite(args)
     if args.suite == "standard":
         return run_suite(args, plan, backend)
-    limit = episode_steps(args.env, TaskConfig(**env_kwargs), plan["max_episode_steps"])
+    limit = episode_steps(args.env, env_kwargs, plan["max_episode_steps"])
     print(
         f"held-out seeds {seed_base:,}..{seed_base + args.episodes - 1:,} ({seeds.describe()}); "
         f"{args.env}, time limit {limit} control periods; env kwargs "
@@ -156,6 +202,77 @@ def _run(args, plan: dict, backend) -> int:
     )
     print_table(results, title=f"{args.episodes} held-out episodes per policy")
     print(f"results written to {args.out}/results.csv, results.json, metrics.png, trajectories.png")
+    if args.env == "MilliGait-v1" and not args.no_scores:
+        write_v1_scores(args, env_kwargs, seed_base, results)
+    return 0
+
+
+def write_v1_scores(args, env_kwargs: dict, seed_base: int, results: dict) -> None:
+    """Normalised scores and headroom of a v1 evaluation (needs the oracle's episodes):
+    the best fixed drive is searched on the same seeds (``scores.json``)."""
+    from milligym._io import atomic_write_json
+    from milligym.agents import scores
+
+    if "oracle" not in results:
+        print("no normalised scores: they need the oracle among --policies (or --no-scores)")
+        return
+    seeds = range(seed_base, seed_base + args.episodes)
+    print(f"searching the best fixed drive on the same {args.episodes} episodes ...")
+    drive, fixed, search = scores.best_fixed_drive(env_kwargs, seeds)
+    oracle = np.asarray(results["oracle"].episodes["return"])
+    rows = {}
+    for name, res in results.items():
+        if name == "oracle":
+            continue
+        rows[name] = scores.normalized_score_ci(res.episodes["return"], fixed.returns, oracle)
+    hands = {k: results[k].episodes["return"] for k in scores.HAND_CODED if k in results}
+    hands["best_fixed"] = fixed.returns
+    headroom = scores.headroom_ci(oracle, hands, fixed.returns)
+    payload = {
+        "best_fixed_drive": {"frequency_hz": drive[0], "voltage_v": drive[1]},
+        "best_fixed_return": fixed.mean_return,
+        "oracle_return": float(oracle.mean()),
+        "normalized_score": rows,
+        "headroom": headroom,
+        "fixed_search": search,
+    }
+    atomic_write_json(args.out / "scores.json", payload)
+    print(
+        f"best fixed drive {drive[0]:.4g} Hz / {drive[1]:.4g} V: return {fixed.mean_return:.1f}"
+        f" (chosen on these episodes); oracle {oracle.mean():.1f}"
+    )
+    for name, sc in rows.items():
+        ci = f"[{sc['ci_low']:.2f}, {sc['ci_high']:.2f}]"
+        print(f"  normalised score {name:>12s}: {sc['value']:6.2f} {ci}")
+    print(
+        f"  headroom (best hand-coded: {headroom['best_hand_coded']}): {headroom['value']:.2f} "
+        f"[{headroom['ci_low']:.2f}, {headroom['ci_high']:.2f}]; written to {args.out}/scores.json"
+    )
+
+
+def run_v1_suite(args) -> int:
+    """The MilliGait-v1 standard suite with ``--policies`` (``suite.json``, ``suite.md``)."""
+    from dataclasses import asdict
+
+    from milligym._io import atomic_write_json, atomic_write_text
+    from milligym.agents import scores
+    from milligym.envs.suites import SuiteEntry, get_suite
+
+    entries = get_suite("standard")
+    if args.episodes is not None:
+        entries = tuple(
+            SuiteEntry(e.name, e.env_kwargs, e.seed_base, args.episodes) for e in entries
+        )
+    policies = tuple(p for p in args.policies if p != "oracle")
+    args.out.mkdir(parents=True, exist_ok=True)
+    results = scores.run_suite(
+        entries, policies, progress=not args.no_progress, cache=args.out / "references.pkl"
+    )
+    atomic_write_json(args.out / "suite.json", [asdict(r) for r in results])
+    table = scores.suite_markdown(results)
+    atomic_write_text(args.out / "suite.md", table)
+    print(table)
+    print(f"suite written to {args.out}/suite.json and suite.md")
     return 0
 
 

@@ -9,7 +9,13 @@ import math
 from dataclasses import fields
 
 from milligym.envs.task import TaskConfig
-from milligym.registration import EPISODE_STEPS
+from milligym.registration import EPISODE_STEPS, registered_kwargs
+
+
+def task_config_for(env_id: str, env_kwargs: dict) -> TaskConfig:
+    """The resolved task configuration ``gymnasium.make(env_id, **env_kwargs)`` builds
+    (the id's registered keyword arguments, e.g. ``version="v1"``, under ``env_kwargs``)."""
+    return TaskConfig(**{**registered_kwargs(env_id), **env_kwargs}).resolved()
 
 
 def split_env_kwargs(env_id: str, env_kwargs: dict) -> tuple[dict, int | None]:
@@ -26,7 +32,7 @@ def split_env_kwargs(env_id: str, env_kwargs: dict) -> tuple[dict, int | None]:
             f"unknown env argument(s) {', '.join(unknown)} for {env_id}; allowed: "
             f"{', '.join(allowed + ['max_episode_steps'])}"
         )
-    TaskConfig(**kwargs).resolved()  # every value checked, with a message naming it
+    task_config_for(env_id, kwargs)  # every value checked, with a message naming it
     return kwargs, steps
 
 
@@ -35,12 +41,14 @@ def time_limit_s(env_id: str) -> float:
     periods at the default control period."""
     if env_id not in EPISODE_STEPS:
         raise ValueError(f"{env_id!r} is not a MilliGait id; known: {', '.join(EPISODE_STEPS)}")
-    return EPISODE_STEPS[env_id] * TaskConfig().control_period_s
+    return EPISODE_STEPS[env_id] * task_config_for(env_id, {}).control_period_s
 
 
-def episode_steps(env_id: str, config: TaskConfig, explicit: int | None = None) -> int:
+def episode_steps(env_id: str, env_kwargs: dict, explicit: int | None = None) -> int:
     """The time limit in control periods: ``explicit`` if given, else the registered
-    duration (:func:`time_limit_s`) at ``config``'s control period, rounded up."""
+    duration (:func:`time_limit_s`) at the control period of ``env_id`` made with
+    ``env_kwargs``, rounded up."""
     if explicit is not None:
         return int(explicit)
-    return max(1, math.ceil(time_limit_s(env_id) / config.control_period_s - 1e-9))
+    period = task_config_for(env_id, env_kwargs).control_period_s
+    return max(1, math.ceil(time_limit_s(env_id) / period - 1e-9))

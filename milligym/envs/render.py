@@ -107,8 +107,10 @@ class Renderer:
         backend = matplotlib.get_backend().lower()
         batch_only = backend in NON_INTERACTIVE_BACKENDS or backend.startswith("module://")
         if headless or batch_only:
-            why = "no display (DISPLAY and WAYLAND_DISPLAY are unset)" if headless else (
-                f"matplotlib's backend {backend!r} cannot open a window"
+            why = (
+                "no display (DISPLAY and WAYLAND_DISPLAY are unset)"
+                if headless
+                else (f"matplotlib's backend {backend!r} cannot open a window")
             )
             raise RuntimeError(
                 f"render_mode='human' needs a window, but there is {why}; use "

@@ -221,9 +221,8 @@ class LaneSnapshot:
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, LaneSnapshot):
             return NotImplemented
-        same_state = (
-            np.array_equal(self.state.x, other.state.x)
-            and np.array_equal(self.state.ix, other.state.ix)
+        same_state = np.array_equal(self.state.x, other.state.x) and np.array_equal(
+            self.state.ix, other.state.ix
         )
         rest = ("com_y_m", "robot", "terrain", "course", "start_y_m", "goal_y_m", "steps")
         rest += ("budget_steps", "control_period_s", "energy_j")

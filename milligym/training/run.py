@@ -68,7 +68,6 @@ def make_env(config: dict, *, evaluation: bool = False):
 
         from milligym.envs.options import episode_steps, split_env_kwargs
         from milligym.envs.sb3 import MilliGaitSB3VecEnv
-        from milligym.envs.task import TaskConfig
 
         spec = gym.spec(env_id)
         kwargs, steps = split_env_kwargs(env_id, {**spec.kwargs, **env_kwargs})
@@ -76,7 +75,7 @@ def make_env(config: dict, *, evaluation: bool = False):
         kwargs = {"on_simulation_error": "truncate", **kwargs}
         return MilliGaitSB3VecEnv(
             num_envs=n,
-            max_episode_steps=episode_steps(env_id, TaskConfig(**kwargs), steps),
+            max_episode_steps=episode_steps(env_id, kwargs, steps),
             seed=seed,
             reseed_on_reset=evaluation,
             **kwargs,

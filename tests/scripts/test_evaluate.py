@@ -61,3 +61,55 @@ def test_evaluate_cli_errors_before_running(tmp_path, argv, message):
     assert proc.returncode == 2
     assert message in proc.stderr
     assert not (tmp_path / "out" / "results.json").exists()
+
+
+def test_v1_is_the_default_and_scores_against_oracle_and_best_fixed(tmp_path):
+    """evaluate.py on v1 (the default id): the v1 baselines, mission success (arrival
+    within the budget), and normalised scores / headroom against the best fixed drive
+    searched on the same episodes."""
+    out = tmp_path / "v1"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "evaluate.py",
+            "--episodes",
+            "2",
+            "--policies",
+            "reactive",
+            "oracle",
+            "--out",
+            str(out),
+            "--no-progress",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert proc.returncode == 0, proc.stderr
+    meta = json.loads((out / "results.json").read_text())["meta"]
+    assert meta["env_id"] == "MilliGait-v1"
+    scores = json.loads((out / "scores.json").read_text())
+    assert set(scores["normalized_score"]) == {"reactive"}
+    assert scores["headroom"]["best_hand_coded"] in ("reactive", "best_fixed")
+    assert 0.0 <= scores["headroom"]["value"] <= 1.0
+    assert scores["oracle_return"] >= scores["best_fixed_return"]
+
+
+def test_v1_success_is_arrival_within_the_budget():
+    results = evaluate(["constant:1:1"], episodes=2, progress=False)
+    assert results["constant:1:1"].episodes["success"] == [0.0, 0.0]
+
+
+@pytest.mark.parametrize(
+    "extra", [["--robot", "biped"], ["--seed-base", "2000000"], ["--randomize"]]
+)
+def test_v1_suite_refuses_options_it_sets_itself(tmp_path, extra):
+    proc = subprocess.run(
+        [sys.executable, "evaluate.py", "--suite", "standard", "--out", str(tmp_path), *extra],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 2 and "cannot be combined" in proc.stderr
