@@ -14,6 +14,8 @@ import numpy as np
 from milligym._io import stats_path
 from milligym.agents.base import Policy
 from milligym.envs.actions import grid_to_action
+from milligym.envs.task import TaskConfig
+from milligym.registration import EPISODE_STEPS, registered_kwargs
 
 ALGORITHMS = ("ppo", "sac", "td3", "a2c", "recurrentppo")
 
@@ -173,6 +175,16 @@ class SB3Policy(Policy):
                 raise ValueError(
                     f"{saved.stats} is not readable normalisation data: {error}"
                 ) from error
+        trained_on = config.get("env_id")
+        if trained_on in EPISODE_STEPS:
+            version = TaskConfig(**registered_kwargs(trained_on)).version
+            if version != self.config.version:
+                raise ValueError(
+                    f"model {str(model_path)!r} was trained on {trained_on} (task version "
+                    f"{version!r}) and this env is version {self.config.version!r}: "
+                    f"evaluate it with --env {trained_on} (evaluate(..., "
+                    f"env_id={trained_on!r}))"
+                )
         expected = self.model.observation_space.shape
         if expected != (len(self.config.obs_names),):
             raise ValueError(

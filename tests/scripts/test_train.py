@@ -94,6 +94,8 @@ def test_evaluate_loads_what_train_saved(tmp_path):
         [
             sys.executable,
             str(ROOT / "evaluate.py"),
+            "--env",
+            "MilliGait-v0",
             "--policies",
             "naive",
             str(tmp_path / "run"),
@@ -111,6 +113,25 @@ def test_evaluate_loads_what_train_saved(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     data = json.loads((tmp_path / "eval" / "results.json").read_text())
     assert any(name.startswith("sb3:ppo") for name in data["episodes"])
+    # the v0 model on v1 (evaluate.py's default id): refused, naming the id to use
+    wrong = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "evaluate.py"),
+            "--policies",
+            str(tmp_path / "run"),
+            "--episodes",
+            "1",
+            "--out",
+            str(tmp_path / "eval1"),
+            "--no-progress",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=tmp_path,
+    )
+    assert wrong.returncode == 2 and "--env MilliGait-v0" in wrong.stderr
 
 
 @pytest.mark.parametrize(
