@@ -9,13 +9,14 @@ use                       seeds                                               wh
 ========================  ==================================================  =========
 held-out evaluation       ``seed_base + k``, default base 1,000,000           evaluate
 periodic evaluation       900,000 .. 900,000 + episodes - 1                   training
+baseline tuning           2^39 + k (search), 2^39 + 10,000 + k (validation)   agents.tune
 training lanes            2^40 + seed x 2^20 + lane (episodes then continue   training
                           each lane's generator)
 ========================  ==================================================  =========
 
-Evaluation seeds must lie below 2^40, and outside the periodic-evaluation block, so no
+Evaluation seeds must lie below 2^39, and outside the periodic-evaluation block, so no
 choice of ``--seed``, ``--n-envs`` or ``--seed-base`` can make a held-out episode a
-training or model-selection episode.
+training, tuning or model-selection episode.
 """
 
 from __future__ import annotations
@@ -25,6 +26,8 @@ EVAL_SEED_BASE = 900_000
 #: periodic evaluation uses at most this many episodes (seeds 900,000 .. 999,999)
 MAX_EVAL_EPISODES = HELD_OUT_SEED_BASE - EVAL_SEED_BASE
 TRAIN_SEED_BASE = 2**40
+#: the hand-coded baselines' tuning episodes start here (below training, above evaluation)
+TUNING_SEED_BASE = 2**39
 #: lanes per training seed (the largest ``n_envs``)
 TRAIN_SEED_STRIDE = 2**20
 #: training seeds 0 .. MAX_TRAIN_SEED
@@ -57,10 +60,11 @@ def check_evaluation_seeds(seed_base: int, episodes: int, what: str = "--seed-ba
     last = seed_base + episodes - 1
     if seed_base < 0:
         raise ValueError(f"{what} must be >= 0, got {seed_base}")
-    if last >= TRAIN_SEED_BASE:
+    if last >= TUNING_SEED_BASE:
         raise ValueError(
             f"{what}={seed_base} with {episodes} episodes reaches seed {last}; evaluation seeds "
-            f"must stay below {TRAIN_SEED_BASE:,} (2^40, where training seeds begin)"
+            f"must stay below {TUNING_SEED_BASE:,} (2^39, where the baselines' tuning seeds "
+            "begin; training seeds begin at 2^40)"
         )
     if seed_base < HELD_OUT_SEED_BASE and last >= EVAL_SEED_BASE:
         raise ValueError(
@@ -73,6 +77,6 @@ def check_evaluation_seeds(seed_base: int, episodes: int, what: str = "--seed-ba
 def describe() -> str:
     """One line for the command-line tools."""
     return (
-        f"training uses seeds >= 2^40, periodic evaluation {EVAL_SEED_BASE:,}.."
-        f"{HELD_OUT_SEED_BASE - 1:,}"
+        f"training uses seeds >= 2^40, baseline tuning >= 2^39, periodic evaluation "
+        f"{EVAL_SEED_BASE:,}..{HELD_OUT_SEED_BASE - 1:,}"
     )

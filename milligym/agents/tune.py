@@ -2,8 +2,8 @@
 
 Cross-entropy search (CEM) over a policy's parameter box with common random numbers:
 every candidate plays the same training episodes (seeds ``TUNING_SEED_BASE + k``,
-disjoint from the evaluation's held-out seeds from 1,000,000 and from training's
-``seed x 100,000 + lane`` for seeds below 30), and the objective is the mean return.
+2^39 + k: :mod:`milligym.seeds` keeps every evaluation below 2^39 and training from
+2^40), and the objective is the mean return.
 The first generation includes the policy's warm starts (for the reactive switcher:
 constant runs that never hop, so the tuned switcher starts at the fixed drives). The best
 distinct candidates and the warm starts are then replayed on validation seeds (training
@@ -34,8 +34,8 @@ from milligym.agents.reactive import REACTIVE_SPACE, REACTIVE_WARM_STARTS, React
 from milligym.agents.tuned import TUNED_PATH, _load, task_key
 from milligym.envs.robot_tasks import V1_ROBOTS
 from milligym.envs.task import TaskConfig
+from milligym.seeds import TUNING_SEED_BASE
 
-TUNING_SEED_BASE = 3_000_000
 POLICIES = {
     "reactive": (ReactiveSwitcher, REACTIVE_SPACE, REACTIVE_WARM_STARTS),
     "planner": (BudgetPlanner, PLANNER_SPACE, PLANNER_WARM_STARTS),

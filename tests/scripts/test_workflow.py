@@ -127,8 +127,8 @@ def test_3_training_and_held_out_seeds_are_disjoint_by_construction():
     ]
     assert min(lanes) >= seeds.TRAIN_SEED_BASE
     seeds.check_evaluation_seeds(seeds.HELD_OUT_SEED_BASE, 500)
-    with pytest.raises(ValueError, match="below 1,099,511,627,776"):
-        seeds.check_evaluation_seeds(seeds.TRAIN_SEED_BASE - 10, 100)
+    with pytest.raises(ValueError, match="below 549,755,813,888"):
+        seeds.check_evaluation_seeds(seeds.TUNING_SEED_BASE - 10, 100)
     with pytest.raises(ValueError, match="periodic-evaluation"):
         seeds.check_evaluation_seeds(900_000, 16)
     with pytest.raises(ValueError, match="must be >= 0"):
