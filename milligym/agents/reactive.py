@@ -2,8 +2,9 @@
 
 Run at one drive; when the progress signal over a window of readings falls below a
 threshold, hop at one drive for a number of periods, then run again with a fresh window.
-It does not look at the mission budget: it is the best *reflex*. Its constants (run and
-hop voltages, window, threshold, hop duration) are tuned per robot and sensing mode on
+It does not look at the mission budget: it is the best *reflex*. Its constants (running
+frequency and voltage, hop voltage, window, threshold, hop duration) are tuned per robot
+and sensing mode on
 training seeds by ``python -m milligym.agents.tune`` and shipped in
 ``milligym/data/tuned_v1.json``; :func:`milligym.agents.tuned.tuned_parameters` reads them.
 """
@@ -20,36 +21,55 @@ from milligym.analysis.gait_map import optimal_excitations
 
 #: parameter names and their (low, high) search ranges; integers are rounded
 REACTIVE_SPACE = {
+    "run_frequency_hz": (100.0, 400.0),
     "run_voltage_v": (20.0, 200.0),
     "hop_voltage_v": (80.0, 200.0),
     "window_steps": (1, 3),
     "threshold": (0.0, 0.9),
     "hop_steps": (1, 4),
 }
-#: starting candidates of the tuner: constant runs that (almost) never hop - the tuned
-#: switcher starts from the best fixed drive's neighbourhood and can only improve on it
-REACTIVE_WARM_STARTS = tuple(
-    {
-        "run_voltage_v": v,
-        "hop_voltage_v": 200.0,
-        "window_steps": 1,
-        "threshold": 0.0,
-        "hop_steps": 1,
-    }
-    for v in (100.0, 120.0, 150.0)
-)
+
+
+def reactive_warm_starts(config: Any) -> list[dict]:
+    """Starting candidates of the tuner: constant runs that never hop (threshold 0), at
+    the robot's optimal running frequency and at every running local maximum of its gait
+    map, 80-150 V - so the tuned switcher starts from the fixed drives' best and
+    can only improve on them."""
+    from milligym.analysis.gait_map import load_optimal
+
+    robot = config.robot
+    freqs = [optimal_excitations(robot.name, robot)["running"][0]]
+    summary = load_optimal(robot.name) or {}
+    for entry in (summary.get("local_maxima") or {}).get("running", []):
+        freqs.append(float(entry["frequency_hz"]))
+    lo, hi = REACTIVE_SPACE["run_frequency_hz"]
+    freqs = sorted({round(f, 6) for f in freqs if lo <= f <= hi})
+    return [
+        {
+            "run_frequency_hz": f,
+            "run_voltage_v": v,
+            "hop_voltage_v": 200.0,
+            "window_steps": 1,
+            "threshold": 0.0,
+            "hop_steps": 1,
+        }
+        for f in freqs
+        for v in (80.0, 100.0, 110.0, 120.0, 150.0)
+    ]
 
 
 class ReactiveSwitcher(Policy):
     """Run; hop for ``hop_steps`` periods when progress over ``window_steps`` readings is
     below ``threshold`` x expected (see module docstring). Frequencies: the gait map's
-    optimal running and hopping frequencies; voltages as given (default: tuned)."""
+    hopping frequency; running frequency and the rest as given (default: tuned, else the
+    gait map's optimal running drive)."""
 
     name = "reactive"
 
     def __init__(
         self,
         env: Any,
+        run_frequency_hz: float | None = None,
         run_voltage_v: float | None = None,
         hop_voltage_v: float | None = None,
         window_steps: int | None = None,
@@ -64,6 +84,7 @@ class ReactiveSwitcher(Policy):
         best = optimal_excitations(cfg.robot.name, cfg.robot)
         tuned = tuned_parameters("reactive", cfg)
         defaults = {
+            "run_frequency_hz": best["running"][0],
             "run_voltage_v": best["running"][1],
             "hop_voltage_v": best["hopping"][1],
             "window_steps": 1,
@@ -72,6 +93,7 @@ class ReactiveSwitcher(Policy):
             **tuned,
         }
         given = {
+            "run_frequency_hz": run_frequency_hz,
             "run_voltage_v": run_voltage_v,
             "hop_voltage_v": hop_voltage_v,
             "window_steps": window_steps,
@@ -80,7 +102,7 @@ class ReactiveSwitcher(Policy):
         }
         params = {k: (defaults[k] if v is None else v) for k, v in given.items()}
         self.params = params
-        self.run = (best["running"][0], float(params["run_voltage_v"]))
+        self.run = (float(params["run_frequency_hz"]), float(params["run_voltage_v"]))
         self.hop = (best["hopping"][0], float(params["hop_voltage_v"]))
         self.window_steps = int(round(params["window_steps"]))
         self.threshold = float(params["threshold"])

@@ -30,14 +30,14 @@ import numpy as np
 from milligym._io import atomic_write_json
 from milligym.agents.budget import PLANNER_SPACE, PLANNER_WARM_STARTS, BudgetPlanner
 from milligym.agents.play import play
-from milligym.agents.reactive import REACTIVE_SPACE, REACTIVE_WARM_STARTS, ReactiveSwitcher
+from milligym.agents.reactive import REACTIVE_SPACE, ReactiveSwitcher, reactive_warm_starts
 from milligym.agents.tuned import TUNED_PATH, _load, task_key
 from milligym.envs.robot_tasks import V1_ROBOTS
 from milligym.envs.task import TaskConfig
 from milligym.seeds import TUNING_SEED_BASE
 
 POLICIES = {
-    "reactive": (ReactiveSwitcher, REACTIVE_SPACE, REACTIVE_WARM_STARTS),
+    "reactive": (ReactiveSwitcher, REACTIVE_SPACE, reactive_warm_starts),
     "planner": (BudgetPlanner, PLANNER_SPACE, PLANNER_WARM_STARTS),
 }
 #: the validation seeds (training seeds too, disjoint from the search's)
@@ -102,6 +102,7 @@ def tune(
         raise ValueError(f"elite_fraction must be in (0, 1], got {elite_fraction!r}")
     cls, space, warm = POLICIES[policy]
     config = TaskConfig(**{"version": "v1", **env_kwargs}).resolved()
+    warm = warm(config) if callable(warm) else warm  # per-robot warm starts
     seeds = range(TUNING_SEED_BASE, TUNING_SEED_BASE + episodes)
     rng = np.random.default_rng(seed)
     dim = len(space)
@@ -112,6 +113,7 @@ def tune(
     for generation in range(generations):
         units = np.clip(rng.normal(mean, sd, (population, dim)), 0.0, 1.0)
         if generation == 0:
+            # (warm starts beyond the first generation's room still reach validation)
             starts = [encode(space, w) for w in warm][: population - 1]
             units[0] = 0.5
             units[1 : 1 + len(starts)] = starts

@@ -13,7 +13,7 @@ from milligym.agents import scores
 from milligym.agents.budget import BudgetPlanner
 from milligym.agents.planning_oracle import PlanningOracle, exhaustive_search
 from milligym.agents.play import play, play_constant
-from milligym.agents.reactive import ReactiveSwitcher
+from milligym.agents.reactive import REACTIVE_SPACE, ReactiveSwitcher
 from milligym.agents.registry import V1_POLICY_NAMES, make_policy
 from milligym.agents.tune import TUNING_SEED_BASE, tune, write
 from milligym.agents.tuned import tuned_entry, tuned_parameters
@@ -179,15 +179,10 @@ def test_tuner_writes_its_entry(tmp_path):
         episodes=2,
         generations=1,
         population=2,
+        validation_episodes=2,
         progress=False,
     )
-    assert set(res.parameters) == {
-        "run_voltage_v",
-        "hop_voltage_v",
-        "window_steps",
-        "threshold",
-        "hop_steps",
-    }
+    assert set(res.parameters) == set(REACTIVE_SPACE)
     assert isinstance(res.parameters["window_steps"], int)
     path = tmp_path / "tuned.json"
     write([res], "python -m milligym.agents.tune --test", path=path)
