@@ -31,7 +31,7 @@ from milligym._io import atomic_write_json
 from milligym.agents.budget import PLANNER_SPACE, PLANNER_WARM_STARTS, BudgetPlanner
 from milligym.agents.play import play
 from milligym.agents.reactive import REACTIVE_SPACE, ReactiveSwitcher, reactive_warm_starts
-from milligym.agents.tuned import TUNED_PATH, _load, task_key
+from milligym.agents.tuned import TUNED_PATH, _load, task_key, tuned_parameters
 from milligym.envs.robot_tasks import V1_ROBOTS
 from milligym.envs.task import TaskConfig
 from milligym.seeds import TUNING_SEED_BASE
@@ -102,7 +102,13 @@ def tune(
         raise ValueError(f"elite_fraction must be in (0, 1], got {elite_fraction!r}")
     cls, space, warm = POLICIES[policy]
     config = TaskConfig(**{"version": "v1", **env_kwargs}).resolved()
-    warm = warm(config) if callable(warm) else warm  # per-robot warm starts
+    warm = list(warm(config) if callable(warm) else warm)  # per-robot warm starts
+    # the shipped parameters are a warm start too (missing names: the policy's defaults),
+    # so a retune - e.g. after a physics change - can only improve on them in validation
+    shipped = tuned_parameters(policy, config)
+    if shipped:
+        defaults = cls(config).params
+        warm.insert(0, {k: shipped.get(k, defaults[k]) for k in space})
     seeds = range(TUNING_SEED_BASE, TUNING_SEED_BASE + episodes)
     rng = np.random.default_rng(seed)
     dim = len(space)
