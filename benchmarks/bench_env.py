@@ -5,7 +5,10 @@
 * ``make_vec`` native at N = 1, 16, 64, 256 vs ``SyncVectorEnv`` of the single env
   (target >= 10x at N = 64);
 * the SB3 adapter vs ``DummyVecEnv`` (N = 16);
-* one ``rgb_array`` frame (target <= 5 ms).
+* one ``rgb_array`` frame (target <= 5 ms);
+* the env's own share of a native vector step at N = 64 for v0 and v1 (target: the env
+  adds at most 30 % to the kernel's time, i.e. lane-steps/s within 1.3x of the kernel's
+  lane-periods/s; v1 includes its episode resets, which draw a course and a robot).
 Each timing is the best of 3 repeats.
 """
 
@@ -90,6 +93,38 @@ def frame_ms():
     return 1e3 * min(t)
 
 
+def kernel_share(version: str, n: int = 64, seconds: float = 5.0) -> tuple[float, float]:
+    """(lane-steps/s, env time / kernel time) of a native vector env at the running drive:
+    ``BatchSimulator.advance`` is timed inside the same steps."""
+    from milligym.envs.vector import MilliGaitVectorEnv
+
+    env = MilliGaitVectorEnv(num_envs=n, version=version, on_simulation_error="truncate")
+    env.reset(seed=list(range(n)))
+    action = env.task.to_normalized(np.array([RUN[0]]), np.array([RUN[1]]))[0]
+    actions = np.tile(action.astype(np.float32), (n, 1))
+    for _ in range(3):
+        env.step(actions)
+    sim = env.task.sim
+    advance = sim.advance
+    kernel = [0.0]
+
+    def timed(*args, **kwargs):
+        t0 = time.perf_counter()
+        out = advance(*args, **kwargs)
+        kernel[0] += time.perf_counter() - t0
+        return out
+
+    sim.advance = timed
+    t0 = time.perf_counter()
+    steps = 0
+    while time.perf_counter() - t0 < seconds:
+        env.step(actions)
+        steps += 1
+    total = time.perf_counter() - t0
+    env.close()
+    return steps * n / total, total / kernel[0]
+
+
 def main() -> None:
     hop = single(HOP)
     run = single(RUN)
@@ -113,6 +148,12 @@ def main() -> None:
         f"SB3 adapter N=16 vs DummyVecEnv:              {adapter:8.0f} vs {dummy:.0f} steps/s "
         f"({adapter / dummy:.1f}x)"
     )
+    for version in ("v0", "v1"):
+        rate, ratio = kernel_share(version)
+        print(
+            f"make_vec {version} N=64 env / kernel time:      {ratio:8.2f}x  ({rate:.0f} "
+            f"lane-steps/s)  target <= 1.3x  {'PASS' if ratio <= 1.3 else 'MISS'}"
+        )
     ms = frame_ms()
     print(
         f"rgb_array frame:                              {ms:8.2f} ms   target <= 5 ms  "
