@@ -100,8 +100,15 @@ def test_reactive_onboard_uses_backward_impacts():
 
 def test_planner_speeds_up_when_time_runs_short_and_hops_when_blocked():
     cfg = v1()
+    # the rule, not the tuned constants: no reserve, low-voltage runs allowed
     pol = BudgetPlanner(
-        cfg, margin_s=0.0, margin_fraction=0.0, margin_s_per_m=0.0, threshold=0.3, hop_steps=1
+        cfg,
+        margin_s=0.0,
+        margin_fraction=0.0,
+        margin_s_per_m=0.0,
+        threshold=0.3,
+        hop_steps=1,
+        min_run_voltage_v=40.0,
     )
 
     def voltage(remaining_s, moved=None):
