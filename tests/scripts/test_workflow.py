@@ -71,8 +71,8 @@ def test_1_a_checkpoint_evaluates_like_its_run_folder(tiny_run):
     final = tiny_run / "checkpoints" / "ckpt_256.zip"
     policy = make_policy(str(final), TaskConfig())
     assert policy._grid == (32, 11) and policy._norm is not None
-    a = evaluate([str(final)], episodes=2, progress=False)
-    b = evaluate([str(tiny_run / "model.zip")], episodes=2, progress=False)
+    a = evaluate([str(final)], episodes=2, progress=False, env_id="MilliGait-v0")
+    b = evaluate([str(tiny_run / "model.zip")], episodes=2, progress=False, env_id="MilliGait-v0")
     assert list(a.values())[0].episodes["return"] == list(b.values())[0].episodes["return"]
 
 
@@ -144,16 +144,14 @@ def test_3_a_run_records_training_seeds_above_every_evaluation_seed(tiny_run):
 
 
 def test_4_a_shorter_control_period_keeps_the_episode_duration():
-    results = evaluate(["hop"], env_kwargs={"control_period_s": 0.25}, episodes=1, progress=False)
+    v0 = {"env_id": "MilliGait-v0", "episodes": 1, "progress": False}
+    results = evaluate(["hop"], env_kwargs={"control_period_s": 0.25}, **v0)
     # the optimal hop does not reach the goal: the episode lasts the whole 28 s
     distance = results["hop"].episodes["distance_mm"][0]
-    short = evaluate(["hop"], episodes=1, progress=False)["hop"].episodes["distance_mm"][0]
+    short = evaluate(["hop"], **v0)["hop"].episodes["distance_mm"][0]
     assert distance == pytest.approx(short, rel=0.25)
     explicit = evaluate(
-        ["hop"],
-        env_kwargs={"control_period_s": 0.25, "max_episode_steps": 56},
-        episodes=1,
-        progress=False,
+        ["hop"], env_kwargs={"control_period_s": 0.25, "max_episode_steps": 56}, **v0
     )
     assert explicit["hop"].episodes["distance_mm"][0] < 0.7 * distance
 
