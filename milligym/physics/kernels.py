@@ -380,7 +380,7 @@ def _w_at(tb, i, p, d, nt, weq, a, tau, w, wd):
             wd[r] += wt * (v * zl).real
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _body_at(tb, gr, x, ix, i, n, mode, slip, body0, w0, w, wd, tau, mu):
     """Write the body (y, z, vy, vz) at phase time tau into x, modes from w/wd."""
     g = tb.scalars[i, T_GRAVITY]
@@ -432,7 +432,7 @@ def _body_at(tb, gr, x, ix, i, n, mode, slip, body0, w0, w, wd, tau, mu):
     x[i, X_VY] = body0[2] + smu * ez_qd0 - smu * g * tau - smu * ez_qd
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _setup_events(tb, gr, x, ix, i, n, d, mode, slip, mu, kinds, cpoly, lw, ld):
     """Event functions of the current phase: F = poly(t) + lw.w(t) + ld.w'(t)."""
     nfn = 0
@@ -561,7 +561,7 @@ def _event_value(k, cpoly, lw, ld, d, tau, w, wd):
     return acc
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _event_coefficients(tb, i, p, d, nt, nfn, cpoly, lw, ld, weq, a, w0, wd0, wdd0, coef):
     """Modal coefficients C_j of every event function, with F(0), F'(0) made exact."""
     for k in range(nfn):
@@ -841,7 +841,7 @@ def _enter_stick(tb, gr, x, ix, i, n):
     _pin_body_to_foot(tb, gr, x, ix, i, n)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _touchdown(tb, gr, x, ix, i, n, stats):
     """Impact map (docs/model.md Sec. 7.3) at a touchdown on segment seg.
 
@@ -1201,7 +1201,7 @@ def _flight_apex(tb, gr, ix, i, body0, length, x, stats):
     return True, t_apex, com
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _flight_extrema(tb, gr, ix, i, n, p, d, nt, weq, a, body0, length, w, wd, x, stats):
     """CoM apex (exact) and foot clearance (Newton from the apex) inside a flight piece."""
     inside, t_apex, com = _flight_apex(tb, gr, ix, i, body0, length, x, stats)
@@ -1316,7 +1316,7 @@ def _lane_context(tb, gr, x, ix, i):
     )
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _start_piece(tb, gr, x, ix, i, p, ws, wc, kinds):
     """Rates, body, event functions and modal amplitudes at the start of a piece in
     phase p; returns (number of event functions, number of modal terms)."""
@@ -1350,7 +1350,7 @@ def _sample_at(tb, gr, x, ix, i, ws, w, wd, tau, t_abs, rec, stats):
     _record_sample(tb, gr, x, ix, i, n, rec, stats)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _exact_piece(tb, gr, x, ix, i, p, nfn, nt, horizon, t_begin, stats, rec, opts, ws, wc, kinds):
     """Closed-form piece of at most ``horizon`` (s) in phase p: first root of every event
     function, dense samples, flight extrema and (diagnostics) the energy integrals.
@@ -1525,7 +1525,7 @@ def _rk4_piece(tb, gr, x, ix, i, p, nfn, horizon, t_begin, stats, rec, opts, ws,
     return t_event, kind
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _end_piece(tb, gr, x, ix, i, t_now, t_event, t_stop, kind, stats, ws):
     """Move the lane to the end of a piece that started at t_now (s) and lasted t_event
     (s) (w, w' there in ws[W_W], ws[W_WD]); account the piece's airborne or slip time and
@@ -1554,7 +1554,7 @@ def _end_piece(tb, gr, x, ix, i, t_now, t_event, t_stop, kind, stats, ws):
     return OK
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _apply_event(tb, gr, x, ix, i, kind, stats, evlog, ws):
     """Apply the event ``kind`` that ended a piece (the event's own map first, then the
     contact consistency step, docs/model.md Sec. 7.2) and log it; returns a status."""
