@@ -133,7 +133,9 @@ WC_AMP = 0  # modal amplitudes a = vinv (w0 - weq)
 WC_COEF = WC_AMP + 1  # MAX_FN rows: modal coefficients C_j of each event function
 WC_CA = WC_COEF + MAX_FN  # energy integrals: coefficients of the first factor
 WC_CB = WC_CA + 1  # energy integrals: coefficients of the second factor
-NCWORK = WC_CB + 1
+WC_ROOT_EXP = WC_CB + 1  # root search: e^{lambda_j t} at its last evaluation point
+WC_EVENT_EXP = WC_ROOT_EXP + 1  # e^{lambda_j t} at the piece's event (the accepted root)
+NCWORK = WC_EVENT_EXP + 1
 
 # status codes
 OK = 0
@@ -363,6 +365,17 @@ def _phase_setup(tb, i, p, d, w0, vcmd, weq, a):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _w_add_term(tb, i, p, d, j, z, w, wd):
+    """Add modal term j of phase p, z = a_j e^{lambda_j tau}, to w(tau) and w'(tau)."""
+    zl = z * tb.eigen[i, p, EG_LAM, j]
+    wt = tb.phases[i, p, PH_WEIGHT, j]
+    for r in range(d):
+        v = tb.eigen[i, p, EG_VEC + r, j]
+        w[r] += wt * (v * z).real
+        wd[r] += wt * (v * zl).real
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _w_at(tb, i, p, d, nt, weq, a, tau, w, wd):
     """w(tau) and w'(tau) of phase p from its modal amplitudes."""
     for r in range(d):
@@ -372,12 +385,17 @@ def _w_at(tb, i, p, d, nt, weq, a, tau, w, wd):
         lam = tb.eigen[i, p, EG_LAM, j]
         ex = math.exp(lam.real * tau)
         z = a[j] * complex(ex * math.cos(lam.imag * tau), ex * math.sin(lam.imag * tau))
-        zl = z * lam
-        wt = tb.phases[i, p, PH_WEIGHT, j]
-        for r in range(d):
-            v = tb.eigen[i, p, EG_VEC + r, j]
-            w[r] += wt * (v * z).real
-            wd[r] += wt * (v * zl).real
+        _w_add_term(tb, i, p, d, j, z, w, wd)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _w_from_exp(tb, i, p, d, nt, weq, a, ez, w, wd):
+    """Same as :func:`_w_at` from the factors ez[j] = e^{lambda_j tau} (no exp/sin/cos)."""
+    for r in range(d):
+        w[r] = weq[r]
+        wd[r] = 0.0
+    for j in range(nt):
+        _w_add_term(tb, i, p, d, j, a[j] * ez[j], w, wd)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -593,7 +611,9 @@ def _event_coefficients(tb, i, p, d, nt, nfn, cpoly, lw, ld, weq, a, w0, wd0, wd
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _first_root(c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_lam, t_begin):
+def _first_root(
+    c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_lam, t_begin, ez_row
+):
     """First t in [0, horizon] where F reaches 0 from above, or -1 (none), -2 (failed).
 
     ``F(t) = c0 + c1 t + c2 t^2 + sum_j w_j Re(C_j e^{lambda_j t})`` with ``C = coef[k]``.
@@ -606,7 +626,9 @@ def _first_root(c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_
     size of F's terms at the current t count as zero: the round-off of evaluating F(t)
     scales with those terms where F is evaluated, not at the horizon (a horizon-wide
     scale would let a touchdown at the end of a long half period be declared up to
-    1e-12 g H^2 / 2 above the ground). Returns (t, evaluations).
+    1e-12 g H^2 / 2 above the ground). Returns (t, evaluations). A non-empty ``ez_row``
+    receives the factors e^{lambda_j t} of the last evaluation, i.e. of the root returned,
+    so that the caller can propagate to it without transcendental calls.
     """
     scale_exp = 0.0
     lam_max = 0.0
@@ -636,8 +658,18 @@ def _first_root(c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_
         e4 = 0.0
         for j in range(nt):
             lam = lam_row[j]
-            ex = math.exp(lam.real * t)
-            z = coef[k, j] * complex(ex * math.cos(lam.imag * t), ex * math.sin(lam.imag * t))
+            if t == 0.0:
+                # the search start (most searches begin there): e^0 = 1 without the
+                # transcendental calls, bit for bit (exp(+-0) = cos(+-0) = 1, sin(x) = x
+                # for x = +-0)
+                ex = 1.0
+                e_lt = complex(1.0, lam.imag * t)
+            else:
+                ex = math.exp(lam.real * t)
+                e_lt = complex(ex * math.cos(lam.imag * t), ex * math.sin(lam.imag * t))
+            if ez_row.shape[0] > 0:
+                ez_row[j] = e_lt
+            z = coef[k, j] * e_lt
             wt = wt_row[j]
             zl = z * lam
             zl2 = zl * lam
@@ -1377,6 +1409,8 @@ def _exact_piece(tb, gr, x, ix, i, p, nfn, nt, horizon, t_begin, stats, rec, opt
     wt_row = tb.phases[i, p, PH_WEIGHT]
     mag_row = ws[W_ROOT_MAG]
     abs_lam = ws[W_ROOT_ABS_LAM]
+    ez_search = wc[WC_ROOT_EXP]
+    ez_event = wc[WC_EVENT_EXP]
     for k in range(nfn):
         root, n_eval = _first_root(
             cpoly[k, 0],
@@ -1391,6 +1425,7 @@ def _exact_piece(tb, gr, x, ix, i, p, nfn, nt, horizon, t_begin, stats, rec, opt
             mag_row,
             abs_lam,
             t_begin,
+            ez_search,
         )
         stats[i, S_ROOT_ITERATIONS] += n_eval
         if root == -2.0:
@@ -1398,6 +1433,8 @@ def _exact_piece(tb, gr, x, ix, i, p, nfn, nt, horizon, t_begin, stats, rec, opt
         if root >= 0.0 and (kind == EV_NONE or root < t_event):
             t_event = root
             kind = kinds[k]
+            for j in range(nt):
+                ez_event[j] = ez_search[j]
     # dense samples inside the piece
     rec_dt = opts[O_REC_DT]
     if rec.shape[0] > 0 and rec_dt > 0.0:
@@ -1415,7 +1452,10 @@ def _exact_piece(tb, gr, x, ix, i, p, nfn, nt, horizon, t_begin, stats, rec, opt
         _piece_energy(
             tb, i, p, n, d, nt, mode, slip, mu, weq, a, w0, vcmd, body0, t_event, ca, cb, stats, x
         )
-    _w_at(tb, i, p, d, nt, weq, a, t_event, w, wd)
+    if kind == EV_NONE:
+        _w_at(tb, i, p, d, nt, weq, a, t_event, w, wd)
+    else:
+        _w_from_exp(tb, i, p, d, nt, weq, a, ez_event, w, wd)
     return t_event, kind, OK
 
 
@@ -3410,6 +3450,7 @@ def _sg_sup(tb, r, s, dd, nt, row, const, sign, length, best, ws, wc):
             ws[SW_MAG],
             ws[SW_ABSL],
             t,
+            lam_row[:0],
         )
         if not rising:
             for j in range(nt):
@@ -3770,6 +3811,7 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                     ws[SW_MAG],
                     ws[SW_ABSL],
                     t_begin,
+                    tb.clam[r, s][:0],
                 )
                 stats[i, S_ROOT_ITERATIONS] += n_eval
                 if root == -2.0:
