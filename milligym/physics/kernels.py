@@ -72,7 +72,8 @@ NMODEROW = M_STANCE + NM
 SF_COR, SF_MU, SF_MU_IMP = 0, 1, 2
 # phases (N, P = 3 + 2 S, 5 + D, D): vectors first, then the D rows of A
 PH_B0, PH_B1, PH_WEQ0, PH_WEQ1, PH_WEIGHT = 0, 1, 2, 3, 4
-PH_A = 5
+PH_ABS_LAM = 5  # |lambda_j| of each modal term (1/s)
+PH_A = 6
 # eigen (N, P, 1 + 2 D, D) complex: lambda, then vec rows (vec[r, j] at row 1 + r),
 # then vinv rows (vinv[j, c] at row 1 + D + j)
 EG_LAM = 0
@@ -126,8 +127,7 @@ W_LD = W_LW + MAX_FN  # MAX_FN rows: weights of w'
 W_PREV_VAL = W_LD + MAX_FN  # RK4: value of each event function at the last step end
 W_VAL_TOL = W_PREV_VAL + 1  # RK4: round-off tolerance of each value
 W_ROOT_MAG = W_VAL_TOL + 1  # root search: weight_j |C_j| (one entry per modal term)
-W_ROOT_ABS_LAM = W_ROOT_MAG + 1  # root search: |lambda_j|
-NWORK = W_ROOT_ABS_LAM + 1
+NWORK = W_ROOT_MAG + 1
 # per-lane complex workspace rows (N, NCWORK, max(D, 4)), one entry per modal term j
 WC_AMP = 0  # modal amplitudes a = vinv (w0 - weq)
 WC_COEF = WC_AMP + 1  # MAX_FN rows: modal coefficients C_j of each event function
@@ -626,8 +626,8 @@ def _first_root(
     size of F's terms at the current t count as zero: the round-off of evaluating F(t)
     scales with those terms where F is evaluated, not at the horizon (a horizon-wide
     scale would let a touchdown at the end of a long half period be declared up to
-    1e-12 g H^2 / 2 above the ground). Returns (t, evaluations). A non-empty ``ez_row``
-    receives the factors e^{lambda_j t} of the last evaluation, i.e. of the root returned,
+    1e-12 g H^2 / 2 above the ground). Returns (t, evaluations). ``abs_lam`` holds the
+    |lambda_j| (given), ``mag_row`` is scratch. A non-empty ``ez_row`` receives the factors e^{lambda_j t} of the last evaluation, i.e. of the root returned,
     so that the caller can propagate to it without transcendental calls.
     """
     scale_exp = 0.0
@@ -635,7 +635,6 @@ def _first_root(
     growth = 0.0
     for j in range(nt):
         mag_row[j] = wt_row[j] * abs(coef[k, j])
-        abs_lam[j] = abs(lam_row[j])
         scale_exp += mag_row[j]
         lam_max = max(lam_max, abs_lam[j])
         growth = max(growth, lam_row[j].real)
@@ -1408,7 +1407,7 @@ def _exact_piece(tb, gr, x, ix, i, p, nfn, nt, horizon, t_begin, stats, rec, opt
     lam_row = tb.eigen[i, p, EG_LAM]
     wt_row = tb.phases[i, p, PH_WEIGHT]
     mag_row = ws[W_ROOT_MAG]
-    abs_lam = ws[W_ROOT_ABS_LAM]
+    abs_lam = tb.phases[i, p, PH_ABS_LAM]
     ez_search = wc[WC_ROOT_EXP]
     ez_event = wc[WC_EVENT_EXP]
     for k in range(nfn):
@@ -3432,6 +3431,8 @@ def _sg_sup(tb, r, s, dd, nt, row, const, sign, length, best, ws, wc):
         d0 += wt_row[j] * wc[k0 + 1, j].real
     t = 0.0
     rising = d0 > 0.0
+    for j in range(nt):
+        ws[SW_ABSL, j] = abs(lam_row[j])
     for _ in range(32):
         sg = 1.0 if rising else -1.0
         if not rising:
@@ -3797,6 +3798,8 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
             rr, dd, nt = _sg_piece_setup(tb, r, s, q, qd, vcmd, ws, wc)
             _sg_event_functionals(tb, r, s, rr, dd, nfn, mu, ground, vcmd, ws, we, wi)
             _sg_event_coefs(tb, r, s, dd, nt, nfn, ws, we, wc, wi)
+            for j in range(nt):
+                ws[SW_ABSL, j] = abs(tb.clam[r, s, j])
             for k in range(nfn):
                 root, n_eval = _first_root(
                     we[k, WE_C0],
