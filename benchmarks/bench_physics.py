@@ -29,6 +29,11 @@ Sections (see the printed table):
    with Coulomb slip, with actuator lag, and of the two-mode ``biped`` with and without
    lag, against single-mode ``table2`` at 2/20/200 Hz (target: two modes and slip
    <= 2x the single-mode kernel per simulated second).
+8. With ``--baseline PATH`` (a checkout of an earlier milligym, e.g. ``git worktree add
+   /tmp/base <commit>``): CPU per simulated second of ``table2`` and ``biped`` at
+   2/20/200 Hz through ``milligym.simulate`` and through the kernel alone, this tree and
+   the baseline measured in alternating fresh subprocesses (best of all rounds), their
+   ratio, and whether the statistics agree bit for bit (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -984,6 +989,115 @@ def bench_extensions(rep: Report, cfg: dict, results: dict) -> None:
     results["extensions"] = out
 
 
+# ----------------------------------------------------------------------------- section 8
+SPEED_CASES = (
+    ("table2", 2.0, 160.0),
+    ("table2", 20.0, 160.0),
+    ("table2", 200.0, 100.0),
+    ("biped", 2.0, 160.0),
+    ("biped", 20.0, 160.0),
+    ("biped", 200.0, 100.0),
+)
+SPEED_BARS_US = {("table2", 2.0): 80.0, ("table2", 20.0): 300.0, ("table2", 200.0): 300.0}
+SPEED_BIPED_RATIO = 1.8
+SPEED_SNIPPET = r"""
+import json, sys, time
+tree, reps, dur, sim_dur, cases = sys.argv[1], int(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]), json.loads(sys.argv[5])
+sys.path.insert(0, tree)
+import milligym
+from milligym.physics import BatchSimulator, get_robot
+assert milligym.__file__.startswith(tree), milligym.__file__
+out = {}
+for name, f, v in cases:
+    key = f"{name}@{f:g}"
+    b = BatchSimulator([get_robot(name)], parallel=False)
+    best = float("inf")
+    for _ in range(reps):
+        b.reset()
+        b.advance(f, v, 1.0, check_inputs=False)
+        t0 = time.thread_time()
+        row = b.advance(f, v, dur, check_inputs=False)[0]
+        best = min(best, time.thread_time() - t0)
+    milligym.simulate(name, f, v, sim_dur)
+    best_sim = float("inf")
+    for _ in range(max(reps // 2, 1)):
+        t0 = time.thread_time()
+        milligym.simulate(name, f, v, sim_dur)
+        best_sim = min(best_sim, time.thread_time() - t0)
+    out[key] = {"kernel_us": best / dur * 1e6, "simulate_us": best_sim / sim_dur * 1e6,
+                "stats": [float(x) for x in row]}
+print(json.dumps(out))
+"""
+
+
+def _speed_subprocess(tree: Path, cfg: dict) -> dict:
+    """The SPEED_SNIPPET figures of the milligym in ``tree`` (a fresh interpreter)."""
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            SPEED_SNIPPET,
+            str(tree),
+            str(cfg["speed_reps"]),
+            str(cfg["speed_kernel_s"]),
+            str(cfg["speed_simulate_s"]),
+            json.dumps(SPEED_CASES),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=tempfile.gettempdir(),
+    )
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def bench_baseline(rep: Report, cfg: dict, results: dict) -> None:
+    sec = "8. This tree vs --baseline (serial CPU per simulated second, subprocesses)"
+    if cfg["baseline"] is None:
+        rep.add(sec, "skipped", "comparison with an earlier tree", "skipped (no --baseline)")
+        return
+    trees = {"base": Path(cfg["baseline"]).resolve(), "this": Path(milligym.__file__).parents[1]}
+    runs: dict[str, list[dict]] = {"base": [], "this": []}
+    for _ in range(cfg["speed_rounds"]):  # alternate, so that both see the same machine load
+        for tag, tree in trees.items():
+            runs[tag].append(_speed_subprocess(tree, cfg))
+    out = {}
+    for name, f, v in SPEED_CASES:
+        key = f"{name}@{f:g}"
+        fig = {
+            tag: {m: min(r[key][m] for r in runs[tag]) for m in ("kernel_us", "simulate_us")}
+            for tag in runs
+        }
+        same = all(r[key]["stats"] == runs["base"][0][key]["stats"] for t in runs for r in runs[t])
+        tag = f"{name} {f:g} Hz/{v:g} V"
+        for m, what in (("simulate_us", "milligym.simulate"), ("kernel_us", "kernel")):
+            ratio = fig["base"][m] / fig["this"][m]
+            bar = SPEED_BARS_US.get((name, f)) if m == "simulate_us" else None
+            if name == "biped" and m == "simulate_us":
+                target, ok = f">= {SPEED_BIPED_RATIO:g}x", ratio >= SPEED_BIPED_RATIO
+            elif bar is not None:
+                target, ok = f"<= {bar:g} us", fig["this"][m] <= bar
+            else:
+                target, ok = None, None
+            rep.add(
+                sec,
+                f"{m}_{key}",
+                f"{tag}: {what} (baseline -> this; speed-up)",
+                f"{fig['base'][m]:.0f} -> {fig['this'][m]:.0f} us ({ratio:.2f}x)",
+                target=target,
+                ok=ok,
+            )
+        rep.add(sec, f"same_{key}", f"{tag}: kernel statistics bit-identical", str(same))
+        out[key] = {**fig, "identical_stats": same}
+    rep.note(
+        f"Section 8: simulate() over {cfg['speed_simulate_s']:g} s from rest (its fixed cost "
+        f"included), kernel over {cfg['speed_kernel_s']:g} s after 1 s; best of "
+        f"{cfg['speed_rounds']} alternating subprocess rounds of {cfg['speed_reps']} repeats; "
+        f"baseline {trees['base']}."
+    )
+    results["baseline"] = out
+
+
 # ----------------------------------------------------------------------------- main
 def config(quick: bool, cold: bool) -> dict:
     if quick:
@@ -1001,6 +1115,10 @@ def config(quick: bool, cold: bool) -> dict:
             "rtols": (1e-3, 1e-4, 1e-5, 1e-6),
             "warm_runs": 1,
             "cold": cold,
+            "speed_rounds": 2,
+            "speed_reps": 6,
+            "speed_kernel_s": 1.0,
+            "speed_simulate_s": 10.0,
         }
     return {
         "repeats": 7,
@@ -1016,6 +1134,10 @@ def config(quick: bool, cold: bool) -> dict:
         "rtols": (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-10),
         "warm_runs": 3,
         "cold": cold,
+        "speed_rounds": 3,
+        "speed_reps": 10,
+        "speed_kernel_s": 1.0,
+        "speed_simulate_s": 20.0,
     }
 
 
@@ -1040,12 +1162,18 @@ def main(argv: list[str] | None = None) -> int:
         help="skip the cold-cache JIT measurement (~30 s); warm runs use numba's default cache",
     )
     parser.add_argument(
+        "--baseline",
+        metavar="PATH",
+        help="section 8: a checkout of an earlier milligym to compare this tree against",
+    )
+    parser.add_argument(
         "--sections",
-        default="1,2,3,4,5,6,7",
+        default="1,2,3,4,5,6,7,8",
         help="comma-separated section numbers to run (default: all)",
     )
     args = parser.parse_args(argv)
     cfg = config(args.quick, not args.no_cold)
+    cfg["baseline"] = args.baseline
     t_start = time.perf_counter()
     rep = Report()
     results: dict = {}
@@ -1067,6 +1195,7 @@ def main(argv: list[str] | None = None) -> int:
         ("solve_ivp reference", bench_solve_ivp),
         ("JIT in a fresh process", bench_jit),
         ("cost of each extension", bench_extensions),
+        ("comparison with --baseline", bench_baseline),
     )
     wanted = {int(x) for x in args.sections.split(",") if x.strip()}
     others = {}

@@ -19,6 +19,7 @@ matrix, unstable or defective phases), before any simulation starts.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from typing import NamedTuple
@@ -108,15 +109,38 @@ def build_tables(robots: Sequence[Robot], surfaces: Sequence[Sequence[Surface]])
 
 
 def fill_lane(tables: LaneTables, lane: int, robot: Robot, surfaces: Sequence[Surface]) -> None:
-    """Write ``robot`` on ``surfaces`` into lane ``lane`` of existing ``tables``."""
+    """Write ``robot`` on ``surfaces`` into lane ``lane`` of existing ``tables``.
+
+    A lane's rows depend only on the robot, its surfaces and the table shape, so they are
+    computed once per distinct combination (:func:`_lane_rows`) and copied in: every
+    ``simulate`` call and every simulator of the same robot builds the same tables.
+    """
+    d = internal_dim(robot)
+    dim = tables.phases.shape[3]
+    n_surf = tables.surfaces.shape[2]
+    if d > dim:
+        raise ValueError(f"robot needs internal dimension {d}, tables hold {dim}")
+    if len(surfaces) > n_surf:
+        raise ValueError(f"{len(surfaces)} surfaces given, tables hold {n_surf}")
+    rows = _lane_rows(robot, tuple(surfaces), dim, n_surf)
+    for table, row in zip(tables, rows):
+        table[lane] = row[0]
+
+
+@functools.lru_cache(maxsize=512)
+def _lane_rows(robot: Robot, surfaces: tuple[Surface, ...], dim: int, n_surf: int) -> LaneTables:
+    """One-lane tables of ``robot`` on ``surfaces`` (cached: callers only read them)."""
+    tables = allocate_tables(1, dim, n_surf)
+    _compute_lane(tables, 0, robot, surfaces)
+    return tables
+
+
+def _compute_lane(tables: LaneTables, lane: int, robot: Robot, surfaces: Sequence[Surface]) -> None:
+    """Compute lane ``lane`` of ``tables`` (sized for the robot) for ``robot`` on ``surfaces``."""
     n = len(robot.modes)
     d = internal_dim(robot)
     dim = tables.phases.shape[3]
     n_phases = tables.phases.shape[1]
-    if d > dim:
-        raise ValueError(f"robot needs internal dimension {d}, tables hold {dim}")
-    if len(surfaces) > tables.surfaces.shape[2]:
-        raise ValueError(f"{len(surfaces)} surfaces given, tables hold {tables.surfaces.shape[2]}")
     big_m = robot.mass_kg
     g = robot.gravity_mps2
     m = np.array([mode.modal_mass_kg for mode in robot.modes])
