@@ -73,7 +73,8 @@ SF_COR, SF_MU, SF_MU_IMP = 0, 1, 2
 # phases (N, P = 3 + 2 S, 5 + D, D): vectors first, then the D rows of A
 PH_B0, PH_B1, PH_WEQ0, PH_WEQ1, PH_WEIGHT = 0, 1, 2, 3, 4
 PH_ABS_LAM = 5  # |lambda_j| of each modal term (1/s)
-PH_A = 6
+PH_FOOT_AMP = 6  # sum_r |e_z,r| |vec_rj|: foot-height swing per unit modal amplitude
+PH_A = 7
 # eigen (N, P, 1 + 2 D, D) complex: lambda, then vec rows (vec[r, j] at row 1 + r),
 # then vinv rows (vinv[j, c] at row 1 + D + j)
 EG_LAM = 0
@@ -1247,10 +1248,7 @@ def _flight_extrema(tb, gr, ix, i, n, p, d, nt, weq, a, body0, length, w, wd, x,
     for r in range(n):
         bound -= tb.modes[i, M_EZ, r] * weq[r]
     for j in range(nt):
-        amp = 0.0
-        for r in range(n):
-            amp += abs(tb.modes[i, M_EZ, r]) * abs(tb.eigen[i, p, EG_VEC + r, j])
-        bound += tb.phases[i, p, PH_WEIGHT, j] * amp * abs(a[j])
+        bound += tb.phases[i, p, PH_WEIGHT, j] * tb.phases[i, p, PH_FOOT_AMP, j] * abs(a[j])
     if bound <= x[i, X_CYC_FOOT] and bound <= stats[i, S_FOOT_MAX]:
         return
     t = t_apex

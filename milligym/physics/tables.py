@@ -57,7 +57,7 @@ class LaneTables(NamedTuple):
     scalars: np.ndarray  # (N, NSCALAR): M, g, v_stick, C, tau, rest coef, W, W^-1
     modes: np.ndarray  # (N, NMODEROW, NM): m, k, b, kappa, e_y, e_z, stance mass rows
     surfaces: np.ndarray  # (N, 3, S): CoR, stance friction, impact friction
-    phases: np.ndarray  # (N, P, 6 + D, D): b0, b1, weq0, weq1, weight, |lambda|, A rows
+    phases: np.ndarray  # (N, P, 7 + D, D): b0, b1, weq0, weq1, weight, |lambda|, foot amp, A
     eigen: np.ndarray  # (N, P, 1 + 2 D, D) complex: lambda, vec rows, vinv rows
     counts: np.ndarray  # (N, 4 + 2 P) int64: n_modes, dim, literal, n_surf, n_terms, ok
 
@@ -267,6 +267,10 @@ def _compute_lane(tables: LaneTables, lane: int, robot: Robot, surfaces: Sequenc
         for slot, j in enumerate(keep):
             ph[K.PH_WEIGHT, slot] = 2.0 if lam[j].imag > 0.0 else 1.0
             ph[K.PH_ABS_LAM, slot] = abs(lam[j])
+            amp = 0.0
+            for r in range(n):
+                amp += abs(ez[r]) * abs(vec[r, j])
+            ph[K.PH_FOOT_AMP, slot] = amp
             eg[K.EG_LAM, slot] = lam[j]
             eg[K.EG_VEC : K.EG_VEC + d, slot] = vec[:, j]
             eg[K.EG_VEC + dim + slot, :d] = vinv[j, :]
