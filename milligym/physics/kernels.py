@@ -329,7 +329,7 @@ def _pin_body_to_foot(tb, gr, x, ix, i, n):
     x[i, X_VZ] = _dot_q(tb, M_EZ, x, i, n, X_QD)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _signed_energy(tb, i, v_from, v_to, duration_to_next):
     """Charging energy (J) of one drive switch to v_to (V) from the capacitor voltage v_from.
 
@@ -1770,7 +1770,7 @@ def _close_cycle(x, i, stats, cyc):
     x[i, X_CYC_AIR] = 0.0
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _leg_at_rest(tb, gr, x, ix, i, n, d, vcmd_before, w, buf):
     """docs/model.md Sec. 10.3: in stance and the leg's deviation energy below 0.05^2 of
     reference."""
