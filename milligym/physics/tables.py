@@ -266,6 +266,8 @@ def _compute_lane(tables: LaneTables, lane: int, robot: Robot, surfaces: Sequenc
         eg = t.eigen[lane, p]
         for slot, j in enumerate(keep):
             ph[K.PH_WEIGHT, slot] = 2.0 if lam[j].imag > 0.0 else 1.0
+            # scalar abs: the same hypot as the kernel's abs() (np.abs of an array can
+            # differ in the last bit)
             ph[K.PH_ABS_LAM, slot] = abs(lam[j])
             amp = 0.0
             for r in range(n):
