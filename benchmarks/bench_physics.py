@@ -1002,7 +1002,8 @@ SPEED_BARS_US = {("table2", 2.0): 80.0, ("table2", 20.0): 300.0, ("table2", 200.
 SPEED_BIPED_RATIO = 1.8
 SPEED_SNIPPET = r"""
 import json, sys, time
-tree, reps, dur, sim_dur, cases = sys.argv[1], int(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]), json.loads(sys.argv[5])
+tree, reps, cases = sys.argv[1], int(sys.argv[2]), json.loads(sys.argv[5])
+dur, sim_dur = float(sys.argv[3]), float(sys.argv[4])
 sys.path.insert(0, tree)
 import milligym
 from milligym.physics import BatchSimulator, get_robot

@@ -42,7 +42,10 @@ def run(robot: str, f: float, v: float, n: int, code_path: str) -> None:
         addr = lib.get_pointer_to_function(fn.name)
         if addr:
             m = re.search(r"kernels\d+(\w+?)B\d", fn.name)
-            found.append((addr, m.group(1) if m else fn.name[:60]))
+            name = m.group(1) if m else fn.name[:60]
+            if any(name == other for _, other in found):
+                name = f"{name}~{len(found)}"  # another specialisation of the same function
+            found.append((addr, name))
     found.sort()
     code = {}
     with open(f"/tmp/perf-{os.getpid()}.map", "w") as fh:
@@ -81,8 +84,15 @@ def report(data: str, code_path: str) -> None:
             tmp.write(blob)
             tmp.flush()
             dis = subprocess.run(
-                ["objdump", "-D", "-b", "binary", "-mi386:x86-64", f"--adjust-vma={addr:#x}",
-                 tmp.name],
+                [
+                    "objdump",
+                    "-D",
+                    "-b",
+                    "binary",
+                    "-mi386:x86-64",
+                    f"--adjust-vma={addr:#x}",
+                    tmp.name,
+                ],
                 capture_output=True,
                 text=True,
             ).stdout

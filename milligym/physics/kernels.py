@@ -70,7 +70,7 @@ M_STANCE = 6  # stance mass matrix rows 6..6+NM-1
 NMODEROW = M_STANCE + NM
 # surfaces (N, 3, S)
 SF_COR, SF_MU, SF_MU_IMP = 0, 1, 2
-# phases (N, P = 3 + 2 S, 5 + D, D): vectors first, then the D rows of A
+# phases (N, P = 3 + 2 S, 7 + D, D): vectors first, then the D rows of A
 PH_B0, PH_B1, PH_WEQ0, PH_WEQ1, PH_WEIGHT = 0, 1, 2, 3, 4
 PH_ABS_LAM = 5  # |lambda_j| of each modal term (1/s)
 PH_FOOT_AMP = 6  # sum_r |e_z,r| |vec_rj|: foot-height swing per unit modal amplitude
@@ -628,8 +628,9 @@ def _first_root(
     scales with those terms where F is evaluated, not at the horizon (a horizon-wide
     scale would let a touchdown at the end of a long half period be declared up to
     1e-12 g H^2 / 2 above the ground). Returns (t, evaluations). ``abs_lam`` holds the
-    |lambda_j| (given), ``mag_row`` is scratch. A non-empty ``ez_row`` receives the factors e^{lambda_j t} of the last evaluation, i.e. of the root returned,
-    so that the caller can propagate to it without transcendental calls.
+    |lambda_j| (1/s, given), ``mag_row`` is scratch. A non-empty ``ez_row`` receives the
+    factors e^{lambda_j t} of the last evaluation, i.e. of the root returned, so that the
+    caller can propagate to it without transcendental calls.
     """
     scale_exp = 0.0
     lam_max = 0.0
