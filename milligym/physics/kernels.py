@@ -70,9 +70,11 @@ M_STANCE = 6  # stance mass matrix rows 6..6+NM-1
 NMODEROW = M_STANCE + NM
 # surfaces (N, 3, S)
 SF_COR, SF_MU, SF_MU_IMP = 0, 1, 2
-# phases (N, P = 3 + 2 S, 5 + D, D): vectors first, then the D rows of A
+# phases (N, P = 3 + 2 S, 7 + D, D): vectors first, then the D rows of A
 PH_B0, PH_B1, PH_WEQ0, PH_WEQ1, PH_WEIGHT = 0, 1, 2, 3, 4
-PH_A = 5
+PH_ABS_LAM = 5  # |lambda_j| of each modal term (1/s)
+PH_FOOT_AMP = 6  # sum_r |e_z,r| |vec_rj|: foot-height swing per unit modal amplitude
+PH_A = 7
 # eigen (N, P, 1 + 2 D, D) complex: lambda, then vec rows (vec[r, j] at row 1 + r),
 # then vinv rows (vinv[j, c] at row 1 + D + j)
 EG_LAM = 0
@@ -126,14 +128,15 @@ W_LD = W_LW + MAX_FN  # MAX_FN rows: weights of w'
 W_PREV_VAL = W_LD + MAX_FN  # RK4: value of each event function at the last step end
 W_VAL_TOL = W_PREV_VAL + 1  # RK4: round-off tolerance of each value
 W_ROOT_MAG = W_VAL_TOL + 1  # root search: weight_j |C_j| (one entry per modal term)
-W_ROOT_ABS_LAM = W_ROOT_MAG + 1  # root search: |lambda_j|
-NWORK = W_ROOT_ABS_LAM + 1
+NWORK = W_ROOT_MAG + 1
 # per-lane complex workspace rows (N, NCWORK, max(D, 4)), one entry per modal term j
 WC_AMP = 0  # modal amplitudes a = vinv (w0 - weq)
 WC_COEF = WC_AMP + 1  # MAX_FN rows: modal coefficients C_j of each event function
 WC_CA = WC_COEF + MAX_FN  # energy integrals: coefficients of the first factor
 WC_CB = WC_CA + 1  # energy integrals: coefficients of the second factor
-NCWORK = WC_CB + 1
+WC_ROOT_EXP = WC_CB + 1  # root search: e^{lambda_j t} at its last evaluation point
+WC_EVENT_EXP = WC_ROOT_EXP + 1  # e^{lambda_j t} at the piece's event (the accepted root)
+NCWORK = WC_EVENT_EXP + 1
 
 # status codes
 OK = 0
@@ -326,7 +329,7 @@ def _pin_body_to_foot(tb, gr, x, ix, i, n):
     x[i, X_VZ] = _dot_q(tb, M_EZ, x, i, n, X_QD)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _signed_energy(tb, i, v_from, v_to, duration_to_next):
     """Charging energy (J) of one drive switch to v_to (V) from the capacitor voltage v_from.
 
@@ -363,6 +366,17 @@ def _phase_setup(tb, i, p, d, w0, vcmd, weq, a):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _w_add_term(tb, i, p, d, j, z, w, wd):
+    """Add modal term j of phase p, z = a_j e^{lambda_j tau}, to w(tau) and w'(tau)."""
+    zl = z * tb.eigen[i, p, EG_LAM, j]
+    wt = tb.phases[i, p, PH_WEIGHT, j]
+    for r in range(d):
+        v = tb.eigen[i, p, EG_VEC + r, j]
+        w[r] += wt * (v * z).real
+        wd[r] += wt * (v * zl).real
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _w_at(tb, i, p, d, nt, weq, a, tau, w, wd):
     """w(tau) and w'(tau) of phase p from its modal amplitudes."""
     for r in range(d):
@@ -372,15 +386,20 @@ def _w_at(tb, i, p, d, nt, weq, a, tau, w, wd):
         lam = tb.eigen[i, p, EG_LAM, j]
         ex = math.exp(lam.real * tau)
         z = a[j] * complex(ex * math.cos(lam.imag * tau), ex * math.sin(lam.imag * tau))
-        zl = z * lam
-        wt = tb.phases[i, p, PH_WEIGHT, j]
-        for r in range(d):
-            v = tb.eigen[i, p, EG_VEC + r, j]
-            w[r] += wt * (v * z).real
-            wd[r] += wt * (v * zl).real
+        _w_add_term(tb, i, p, d, j, z, w, wd)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _w_from_exp(tb, i, p, d, nt, weq, a, ez, w, wd):
+    """Same as :func:`_w_at` from the factors ez[j] = e^{lambda_j tau} (no exp/sin/cos)."""
+    for r in range(d):
+        w[r] = weq[r]
+        wd[r] = 0.0
+    for j in range(nt):
+        _w_add_term(tb, i, p, d, j, a[j] * ez[j], w, wd)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _body_at(tb, gr, x, ix, i, n, mode, slip, body0, w0, w, wd, tau, mu):
     """Write the body (y, z, vy, vz) at phase time tau into x, modes from w/wd."""
     g = tb.scalars[i, T_GRAVITY]
@@ -432,7 +451,7 @@ def _body_at(tb, gr, x, ix, i, n, mode, slip, body0, w0, w, wd, tau, mu):
     x[i, X_VY] = body0[2] + smu * ez_qd0 - smu * g * tau - smu * ez_qd
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _setup_events(tb, gr, x, ix, i, n, d, mode, slip, mu, kinds, cpoly, lw, ld):
     """Event functions of the current phase: F = poly(t) + lw.w(t) + ld.w'(t)."""
     nfn = 0
@@ -561,7 +580,7 @@ def _event_value(k, cpoly, lw, ld, d, tau, w, wd):
     return acc
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _event_coefficients(tb, i, p, d, nt, nfn, cpoly, lw, ld, weq, a, w0, wd0, wdd0, coef):
     """Modal coefficients C_j of every event function, with F(0), F'(0) made exact."""
     for k in range(nfn):
@@ -593,7 +612,9 @@ def _event_coefficients(tb, i, p, d, nt, nfn, cpoly, lw, ld, weq, a, w0, wd0, wd
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _first_root(c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_lam, t_begin):
+def _first_root(
+    c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_lam, t_begin, ez_row
+):
     """First t in [0, horizon] where F reaches 0 from above, or -1 (none), -2 (failed).
 
     ``F(t) = c0 + c1 t + c2 t^2 + sum_j w_j Re(C_j e^{lambda_j t})`` with ``C = coef[k]``.
@@ -606,14 +627,16 @@ def _first_root(c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_
     size of F's terms at the current t count as zero: the round-off of evaluating F(t)
     scales with those terms where F is evaluated, not at the horizon (a horizon-wide
     scale would let a touchdown at the end of a long half period be declared up to
-    1e-12 g H^2 / 2 above the ground). Returns (t, evaluations).
+    1e-12 g H^2 / 2 above the ground). Returns (t, evaluations). ``abs_lam`` holds the
+    |lambda_j| (1/s, given), ``mag_row`` is scratch. A non-empty ``ez_row`` receives the
+    factors e^{lambda_j t} of the last evaluation, i.e. of the root returned, so that the
+    caller can propagate to it without transcendental calls.
     """
     scale_exp = 0.0
     lam_max = 0.0
     growth = 0.0
     for j in range(nt):
         mag_row[j] = wt_row[j] * abs(coef[k, j])
-        abs_lam[j] = abs(lam_row[j])
         scale_exp += mag_row[j]
         lam_max = max(lam_max, abs_lam[j])
         growth = max(growth, lam_row[j].real)
@@ -636,8 +659,18 @@ def _first_root(c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_
         e4 = 0.0
         for j in range(nt):
             lam = lam_row[j]
-            ex = math.exp(lam.real * t)
-            z = coef[k, j] * complex(ex * math.cos(lam.imag * t), ex * math.sin(lam.imag * t))
+            if t == 0.0:
+                # the search start (most searches begin there): e^0 = 1 without the
+                # transcendental calls, bit for bit (exp(+-0) = cos(+-0) = 1, sin(x) = x
+                # for x = +-0)
+                ex = 1.0
+                e_lt = complex(1.0, lam.imag * t)
+            else:
+                ex = math.exp(lam.real * t)
+                e_lt = complex(ex * math.cos(lam.imag * t), ex * math.sin(lam.imag * t))
+            if ez_row.shape[0] > 0:
+                ez_row[j] = e_lt
+            z = coef[k, j] * e_lt
             wt = wt_row[j]
             zl = z * lam
             zl2 = zl * lam
@@ -841,7 +874,7 @@ def _enter_stick(tb, gr, x, ix, i, n):
     _pin_body_to_foot(tb, gr, x, ix, i, n)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _touchdown(tb, gr, x, ix, i, n, stats):
     """Impact map (docs/model.md Sec. 7.3) at a touchdown on segment seg.
 
@@ -1201,7 +1234,7 @@ def _flight_apex(tb, gr, ix, i, body0, length, x, stats):
     return True, t_apex, com
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _flight_extrema(tb, gr, ix, i, n, p, d, nt, weq, a, body0, length, w, wd, x, stats):
     """CoM apex (exact) and foot clearance (Newton from the apex) inside a flight piece."""
     inside, t_apex, com = _flight_apex(tb, gr, ix, i, body0, length, x, stats)
@@ -1216,10 +1249,7 @@ def _flight_extrema(tb, gr, ix, i, n, p, d, nt, weq, a, body0, length, w, wd, x,
     for r in range(n):
         bound -= tb.modes[i, M_EZ, r] * weq[r]
     for j in range(nt):
-        amp = 0.0
-        for r in range(n):
-            amp += abs(tb.modes[i, M_EZ, r]) * abs(tb.eigen[i, p, EG_VEC + r, j])
-        bound += tb.phases[i, p, PH_WEIGHT, j] * amp * abs(a[j])
+        bound += tb.phases[i, p, PH_WEIGHT, j] * tb.phases[i, p, PH_FOOT_AMP, j] * abs(a[j])
     if bound <= x[i, X_CYC_FOOT] and bound <= stats[i, S_FOOT_MAX]:
         return
     t = t_apex
@@ -1316,7 +1346,7 @@ def _lane_context(tb, gr, x, ix, i):
     )
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _start_piece(tb, gr, x, ix, i, p, ws, wc, kinds):
     """Rates, body, event functions and modal amplitudes at the start of a piece in
     phase p; returns (number of event functions, number of modal terms)."""
@@ -1350,7 +1380,7 @@ def _sample_at(tb, gr, x, ix, i, ws, w, wd, tau, t_abs, rec, stats):
     _record_sample(tb, gr, x, ix, i, n, rec, stats)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _exact_piece(tb, gr, x, ix, i, p, nfn, nt, horizon, t_begin, stats, rec, opts, ws, wc, kinds):
     """Closed-form piece of at most ``horizon`` (s) in phase p: first root of every event
     function, dense samples, flight extrema and (diagnostics) the energy integrals.
@@ -1376,7 +1406,9 @@ def _exact_piece(tb, gr, x, ix, i, p, nfn, nt, horizon, t_begin, stats, rec, opt
     lam_row = tb.eigen[i, p, EG_LAM]
     wt_row = tb.phases[i, p, PH_WEIGHT]
     mag_row = ws[W_ROOT_MAG]
-    abs_lam = ws[W_ROOT_ABS_LAM]
+    abs_lam = tb.phases[i, p, PH_ABS_LAM]
+    ez_search = wc[WC_ROOT_EXP]
+    ez_event = wc[WC_EVENT_EXP]
     for k in range(nfn):
         root, n_eval = _first_root(
             cpoly[k, 0],
@@ -1391,6 +1423,7 @@ def _exact_piece(tb, gr, x, ix, i, p, nfn, nt, horizon, t_begin, stats, rec, opt
             mag_row,
             abs_lam,
             t_begin,
+            ez_search,
         )
         stats[i, S_ROOT_ITERATIONS] += n_eval
         if root == -2.0:
@@ -1398,6 +1431,8 @@ def _exact_piece(tb, gr, x, ix, i, p, nfn, nt, horizon, t_begin, stats, rec, opt
         if root >= 0.0 and (kind == EV_NONE or root < t_event):
             t_event = root
             kind = kinds[k]
+            for j in range(nt):
+                ez_event[j] = ez_search[j]
     # dense samples inside the piece
     rec_dt = opts[O_REC_DT]
     if rec.shape[0] > 0 and rec_dt > 0.0:
@@ -1415,7 +1450,10 @@ def _exact_piece(tb, gr, x, ix, i, p, nfn, nt, horizon, t_begin, stats, rec, opt
         _piece_energy(
             tb, i, p, n, d, nt, mode, slip, mu, weq, a, w0, vcmd, body0, t_event, ca, cb, stats, x
         )
-    _w_at(tb, i, p, d, nt, weq, a, t_event, w, wd)
+    if kind == EV_NONE:
+        _w_at(tb, i, p, d, nt, weq, a, t_event, w, wd)
+    else:
+        _w_from_exp(tb, i, p, d, nt, weq, a, ez_event, w, wd)
     return t_event, kind, OK
 
 
@@ -1525,7 +1563,7 @@ def _rk4_piece(tb, gr, x, ix, i, p, nfn, horizon, t_begin, stats, rec, opts, ws,
     return t_event, kind
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _end_piece(tb, gr, x, ix, i, t_now, t_event, t_stop, kind, stats, ws):
     """Move the lane to the end of a piece that started at t_now (s) and lasted t_event
     (s) (w, w' there in ws[W_W], ws[W_WD]); account the piece's airborne or slip time and
@@ -1554,7 +1592,7 @@ def _end_piece(tb, gr, x, ix, i, t_now, t_event, t_stop, kind, stats, ws):
     return OK
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _apply_event(tb, gr, x, ix, i, kind, stats, evlog, ws):
     """Apply the event ``kind`` that ended a piece (the event's own map first, then the
     contact consistency step, docs/model.md Sec. 7.2) and log it; returns a status."""
@@ -1733,7 +1771,7 @@ def _close_cycle(x, i, stats, cyc):
     x[i, X_CYC_AIR] = 0.0
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _leg_at_rest(tb, gr, x, ix, i, n, d, vcmd_before, w, buf):
     """docs/model.md Sec. 10.3: in stance and the leg's deviation energy below 0.05^2 of
     reference."""
@@ -3392,6 +3430,8 @@ def _sg_sup(tb, r, s, dd, nt, row, const, sign, length, best, ws, wc):
         d0 += wt_row[j] * wc[k0 + 1, j].real
     t = 0.0
     rising = d0 > 0.0
+    for j in range(nt):
+        ws[SW_ABSL, j] = abs(lam_row[j])
     for _ in range(32):
         sg = 1.0 if rising else -1.0
         if not rising:
@@ -3410,6 +3450,7 @@ def _sg_sup(tb, r, s, dd, nt, row, const, sign, length, best, ws, wc):
             ws[SW_MAG],
             ws[SW_ABSL],
             t,
+            lam_row[:0],
         )
         if not rising:
             for j in range(nt):
@@ -3756,6 +3797,8 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
             rr, dd, nt = _sg_piece_setup(tb, r, s, q, qd, vcmd, ws, wc)
             _sg_event_functionals(tb, r, s, rr, dd, nfn, mu, ground, vcmd, ws, we, wi)
             _sg_event_coefs(tb, r, s, dd, nt, nfn, ws, we, wc, wi)
+            for j in range(nt):
+                ws[SW_ABSL, j] = abs(tb.clam[r, s, j])
             for k in range(nfn):
                 root, n_eval = _first_root(
                     we[k, WE_C0],
@@ -3770,6 +3813,7 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                     ws[SW_MAG],
                     ws[SW_ABSL],
                     t_begin,
+                    tb.clam[r, s][:0],
                 )
                 stats[i, S_ROOT_ITERATIONS] += n_eval
                 if root == -2.0:

@@ -19,6 +19,7 @@ matrix, unstable or defective phases), before any simulation starts.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from typing import NamedTuple
@@ -56,7 +57,7 @@ class LaneTables(NamedTuple):
     scalars: np.ndarray  # (N, NSCALAR): M, g, v_stick, C, tau, rest coef, W, W^-1
     modes: np.ndarray  # (N, NMODEROW, NM): m, k, b, kappa, e_y, e_z, stance mass rows
     surfaces: np.ndarray  # (N, 3, S): CoR, stance friction, impact friction
-    phases: np.ndarray  # (N, P, 5 + D, D): b0, b1, weq0, weq1, weight, A rows
+    phases: np.ndarray  # (N, P, 7 + D, D): b0, b1, weq0, weq1, weight, |lambda|, foot amp, A
     eigen: np.ndarray  # (N, P, 1 + 2 D, D) complex: lambda, vec rows, vinv rows
     counts: np.ndarray  # (N, 4 + 2 P) int64: n_modes, dim, literal, n_surf, n_terms, ok
 
@@ -108,15 +109,38 @@ def build_tables(robots: Sequence[Robot], surfaces: Sequence[Sequence[Surface]])
 
 
 def fill_lane(tables: LaneTables, lane: int, robot: Robot, surfaces: Sequence[Surface]) -> None:
-    """Write ``robot`` on ``surfaces`` into lane ``lane`` of existing ``tables``."""
+    """Write ``robot`` on ``surfaces`` into lane ``lane`` of existing ``tables``.
+
+    A lane's rows depend only on the robot, its surfaces and the table shape, so they are
+    computed once per distinct combination (:func:`_lane_rows`) and copied in: every
+    ``simulate`` call and every simulator of the same robot builds the same tables.
+    """
+    d = internal_dim(robot)
+    dim = tables.phases.shape[3]
+    n_surf = tables.surfaces.shape[2]
+    if d > dim:
+        raise ValueError(f"robot needs internal dimension {d}, tables hold {dim}")
+    if len(surfaces) > n_surf:
+        raise ValueError(f"{len(surfaces)} surfaces given, tables hold {n_surf}")
+    rows = _lane_rows(robot, tuple(surfaces), dim, n_surf)
+    for table, row in zip(tables, rows):
+        table[lane] = row[0]
+
+
+@functools.lru_cache(maxsize=512)
+def _lane_rows(robot: Robot, surfaces: tuple[Surface, ...], dim: int, n_surf: int) -> LaneTables:
+    """One-lane tables of ``robot`` on ``surfaces`` (cached: callers only read them)."""
+    tables = allocate_tables(1, dim, n_surf)
+    _compute_lane(tables, 0, robot, surfaces)
+    return tables
+
+
+def _compute_lane(tables: LaneTables, lane: int, robot: Robot, surfaces: Sequence[Surface]) -> None:
+    """Compute lane ``lane`` of ``tables`` (sized for the robot) for ``robot`` on ``surfaces``."""
     n = len(robot.modes)
     d = internal_dim(robot)
     dim = tables.phases.shape[3]
     n_phases = tables.phases.shape[1]
-    if d > dim:
-        raise ValueError(f"robot needs internal dimension {d}, tables hold {dim}")
-    if len(surfaces) > tables.surfaces.shape[2]:
-        raise ValueError(f"{len(surfaces)} surfaces given, tables hold {tables.surfaces.shape[2]}")
     big_m = robot.mass_kg
     g = robot.gravity_mps2
     m = np.array([mode.modal_mass_kg for mode in robot.modes])
@@ -242,6 +266,13 @@ def fill_lane(tables: LaneTables, lane: int, robot: Robot, surfaces: Sequence[Su
         eg = t.eigen[lane, p]
         for slot, j in enumerate(keep):
             ph[K.PH_WEIGHT, slot] = 2.0 if lam[j].imag > 0.0 else 1.0
+            # scalar abs: the same hypot as the kernel's abs() (np.abs of an array can
+            # differ in the last bit)
+            ph[K.PH_ABS_LAM, slot] = abs(lam[j])
+            amp = 0.0
+            for r in range(n):
+                amp += abs(ez[r]) * abs(vec[r, j])
+            ph[K.PH_FOOT_AMP, slot] = amp
             eg[K.EG_LAM, slot] = lam[j]
             eg[K.EG_VEC : K.EG_VEC + d, slot] = vec[:, j]
             eg[K.EG_VEC + dim + slot, :d] = vinv[j, :]
