@@ -98,6 +98,17 @@ BIPED_MODULES_FIT = dict(
     tumble_angle_deg=12.0,
 )
 
+#: ``python -m milligym.calibrate --family quadruped_modules --generations 10
+#: --population 16 --seeds 4`` (J = 0.56, 160 candidates, 302 s;
+#: docs/calibration/fit_quadruped_modules.md)
+QUADRUPED_MODULES_FIT = dict(
+    gain_scale=0.8625195595403599,
+    module_asymmetry_sd=0.00044441879078012934,
+    flange_clearance_mm=0.5724427390544544,
+    pitch_inertia_scale=0.7567137620017002,
+    tumble_angle_deg=12.0,
+)
+
 SAGITTAL_BIPED_PARAMETERS = (
     Parameter("gain_scale", 0.8, 1.25, 1.0),
     Parameter("flange_reach", 0.5, 1.0, 1.0),

@@ -16,7 +16,12 @@ from milligym.physics.families import (
     multi_leg_quadruped,
     two_mode_biped,
 )
-from milligym.physics.module_families import BIPED_MODULES_FIT, sagittal_biped
+from milligym.physics.module_families import (
+    BIPED_MODULES_FIT,
+    QUADRUPED_MODULES_FIT,
+    sagittal_biped,
+    sagittal_quadruped,
+)
 from milligym.physics.paper import mems, table2
 from milligym.physics.robot import Robot
 from milligym.physics.sagittal import SagittalRobot, split_symmetric
@@ -101,14 +106,15 @@ def biped_modules() -> SagittalRobot:
 
 
 def quadruped_modules() -> SagittalRobot:
-    """Provisional sagittal quadruped: the calibrated ``quadruped`` split into 2 modules.
-
-    Each module 1/2 of the collective masses, stiffnesses, dampings, gains and PZT
-    capacitance, at -/+3.5 mm (even spacing over the 14 mm body), feet 1.5 mm below the
-    CoM, flanges at the body ends 0.3 mm above the feet, J of the 14 x 3 mm box. Not
-    calibrated (docs/model_sagittal.md lists what it does).
+    """The sagittal quadruped (Fig. 14's robot) calibrated to the paper's envelopes
+    (``QUADRUPED_MODULES_FIT``): two leg modules at -/+3.5 mm, pitch free, flanges at the
+    body ends. Measured on the fit (4 realisations, docs/calibration/
+    fit_quadruped_modules.md): 137 mm/s at 350 Hz / 100 V (paper 170), 0.72 mm hops at
+    2 Hz / 200 V (paper ~1), the most efficient drive a run, tumbling at 400 Hz / 200 V
+    and not at the paper's drives; misses: no walking region, and the fit drove the
+    module asymmetry to ~0 (its hops are not caused by asynchrony).
     """
-    return split_symmetric(quadruped(), 2, flanges=True, name="quadruped_modules")
+    return sagittal_quadruped(**QUADRUPED_MODULES_FIT, name="quadruped_modules")
 
 
 def hexapod_modules() -> SagittalRobot:

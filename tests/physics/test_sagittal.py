@@ -322,3 +322,17 @@ def test_calibrated_biped_is_bounded_by_the_papers_envelopes():
     assert 0.03 < speed[0] < 0.0425 and tumble[0] < 0.5
     assert tumble[1] == 1.0
     assert tumble[2] == 0.0 and tumble[3] == 0.0 and table["jump_m"][0, 3] > 0.8e-3
+
+
+def test_calibrated_quadruped_runs_under_the_top_speed_and_tumbles_at_the_corner():
+    """quadruped_modules (QUADRUPED_MODULES_FIT), measured as its calibration measured it:
+    a run under the paper's top-speed envelope, hops at low frequency, tumbling at the
+    high-voltage, high-frequency corner and not at the paper's drives."""
+    from milligym.calibration.objective import evaluate_points
+
+    drives = [(350.0, 100.0), (400.0, 200.0), (2.0, 200.0)]
+    table = evaluate_points([get_robot("quadruped_modules")], drives, range(4), window_s=1.0)
+    speed, tumble = table["speed_mps"][0], table["tumble_fraction"][0]
+    assert 0.10 < speed[0] < 0.2125 and tumble[0] == 0.0
+    assert tumble[1] == 1.0
+    assert tumble[2] == 0.0 and table["hop_fraction"][0, 2] == 1.0
