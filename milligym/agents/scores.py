@@ -266,16 +266,24 @@ def evaluate_entry(
         best_fixed_drive=drive,
         fixed_search=search,
     )
-    for name in policies:
-        result.scores[name] = normalized_score_ci(
-            episodes[name].returns, fixed.returns, oracle.returns
-        )
-    # the strongest hand-coded policy may be a constant drive: the best fixed drive
-    # competes with the switchers, so headroom never exceeds 1
-    hands = {k: episodes[k].returns for k in policies if k in HAND_CODED}
-    hands["best_fixed"] = fixed.returns
-    result.headroom = headroom_ci(oracle.returns, hands, fixed.returns)
+    result.scores, result.headroom = score_policies(
+        {k: episodes[k].returns for k in policies}, fixed.returns, oracle.returns
+    )
     return result
+
+
+def score_policies(returns: dict[str, Any], fixed_returns, oracle_returns) -> tuple[dict, dict]:
+    """(normalised score with CI per policy of ``returns``, headroom with CI) on paired
+    episodes. The headroom's best hand-coded policy is the best of the ``HAND_CODED``
+    policies among ``returns`` and the best fixed drive: a constant drive is hand-coded
+    too, so headroom never exceeds 1."""
+    scores = {
+        name: normalized_score_ci(values, fixed_returns, oracle_returns)
+        for name, values in returns.items()
+    }
+    hands = {k: v for k, v in returns.items() if k in HAND_CODED}
+    hands["best_fixed"] = fixed_returns
+    return scores, headroom_ci(oracle_returns, hands, fixed_returns)
 
 
 def run_suite(

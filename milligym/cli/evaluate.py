@@ -220,14 +220,8 @@ def write_v1_scores(args, env_kwargs: dict, seed_base: int, results: dict) -> No
     print(f"searching the best fixed drive on the same {args.episodes} episodes ...")
     drive, fixed, search = scores.best_fixed_drive(env_kwargs, seeds)
     oracle = np.asarray(results["oracle"].episodes["return"])
-    rows = {}
-    for name, res in results.items():
-        if name == "oracle":
-            continue
-        rows[name] = scores.normalized_score_ci(res.episodes["return"], fixed.returns, oracle)
-    hands = {k: results[k].episodes["return"] for k in scores.HAND_CODED if k in results}
-    hands["best_fixed"] = fixed.returns
-    headroom = scores.headroom_ci(oracle, hands, fixed.returns)
+    others = {k: r.episodes["return"] for k, r in results.items() if k != "oracle"}
+    rows, headroom = scores.score_policies(others, fixed.returns, oracle)
     payload = {
         "best_fixed_drive": {"frequency_hz": drive[0], "voltage_v": drive[1]},
         "best_fixed_return": fixed.mean_return,
