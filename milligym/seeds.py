@@ -12,6 +12,7 @@ periodic evaluation       900,000 .. 900,000 + episodes - 1                   tr
 baseline tuning           2^39 + k (search), 2^39 + 10,000 + k (validation)   agents.tune
 training lanes            2^40 + seed x 2^20 + lane (episodes then continue   training
                           each lane's generator)
+warm-start demonstrations 2^40 + seed x 2^20 + 2^19 + k                       training
 ========================  ==================================================  =========
 
 Evaluation seeds must lie below 2^39, and outside the periodic-evaluation block, so no
@@ -32,6 +33,9 @@ TUNING_SEED_BASE = 2**39
 TRAIN_SEED_STRIDE = 2**20
 #: training seeds 0 .. MAX_TRAIN_SEED
 MAX_TRAIN_SEED = 2**19 - 1
+#: the upper half of each training seed's block holds its warm-start demonstrations, so
+#: lanes (``n_envs``) stay below it
+DEMONSTRATION_OFFSET = TRAIN_SEED_STRIDE // 2
 
 
 def _integer(name: str, value: object) -> int:
@@ -49,6 +53,17 @@ def training_seed(seed: int, lane: int = 0) -> int:
     if not 0 <= lane < TRAIN_SEED_STRIDE:
         raise ValueError(f"lane must be in 0..{TRAIN_SEED_STRIDE - 1} (n_envs), got {lane}")
     return TRAIN_SEED_BASE + seed * TRAIN_SEED_STRIDE + lane
+
+
+def demonstration_seed(seed: int, episode: int) -> int:
+    """The seed of warm-start demonstration episode ``episode`` of run seed ``seed`` (in
+    the run's training block, above every lane's first-episode seed)."""
+    episode = _integer("episode", episode)
+    if not 0 <= episode < TRAIN_SEED_STRIDE - DEMONSTRATION_OFFSET:
+        raise ValueError(
+            f"episode must be in 0..{TRAIN_SEED_STRIDE - DEMONSTRATION_OFFSET - 1}, got {episode}"
+        )
+    return training_seed(seed) + DEMONSTRATION_OFFSET + episode
 
 
 def check_evaluation_seeds(seed_base: int, episodes: int, what: str = "--seed-base") -> None:

@@ -76,6 +76,8 @@ def test_kill_then_resume_accounts_for_every_timestep(tmp_path):
     cmd = [
         sys.executable,
         str(ROOT / "train.py"),
+        "--env-id",
+        "MilliGait-v0",
         "--output-dir",
         str(tmp_path),
         "--run-name",

@@ -41,8 +41,12 @@ def _env(env_kwargs: dict, n: int) -> MilliGaitVectorEnv:
     return MilliGaitVectorEnv(num_envs=n, **kwargs)
 
 
-def play(policy: Any, env_kwargs: dict, seeds, chunk: int = 64) -> Episodes:
-    """Play one episode per seed with ``policy`` (a :class:`~milligym.agents.Policy`)."""
+def play(policy: Any, env_kwargs: dict, seeds, chunk: int = 64, record: Any = None) -> Episodes:
+    """Play one episode per seed with ``policy`` (a :class:`~milligym.agents.Policy`).
+
+    ``record(obs, actions, rewards, live)``, if given, is called after every step with
+    the observations the actions were chosen on, the actions, the rewards and the mask
+    of lanes whose episode was still running (lanes of one chunk in seed order)."""
     seeds = np.asarray(list(seeds), dtype=np.int64)
     parts = []
     for start in range(0, len(seeds), chunk):
@@ -50,7 +54,7 @@ def play(policy: Any, env_kwargs: dict, seeds, chunk: int = 64) -> Episodes:
         venv = _env(env_kwargs, len(part))
         obs, info = venv.reset(seed=[int(s) for s in part])
         policy.reset(seed=int(part[0]), n_envs=len(part))
-        parts.append(_run(venv, lambda o, i: policy.act(o, i), obs, info, part))
+        parts.append(_run(venv, lambda o, i: policy.act(o, i), obs, info, part, record))
     return _concat(parts)
 
 
@@ -82,7 +86,7 @@ def play_constant(
     return out
 
 
-def _run(venv, act, obs, info, seeds) -> Episodes:
+def _run(venv, act, obs, info, seeds, record=None) -> Episodes:
     n = len(seeds)
     done = np.zeros(n, dtype=bool)
     ret = np.zeros(n)
@@ -94,8 +98,11 @@ def _run(venv, act, obs, info, seeds) -> Episodes:
     budget = np.zeros(n)
     while not done.all():
         actions = act(obs, info)
+        chosen_on = None if record is None else np.array(obs, copy=True)
         obs, rewards, term, trunc, info = venv.step(actions)
         live = ~done
+        if record is not None:
+            record(chosen_on, actions, rewards, live)
         ret[live] += rewards[live]
         steps[live] += 1
         ended = live & (term | trunc)

@@ -13,6 +13,7 @@ import numpy as np
 
 from milligym._io import stats_path
 from milligym.agents.base import Policy
+from milligym.agents.palette import GaitPalette
 from milligym.envs.actions import grid_to_action
 from milligym.envs.task import TaskConfig
 from milligym.registration import EPISODE_STEPS, registered_kwargs
@@ -193,7 +194,11 @@ class SB3Policy(Policy):
             )
         self._state = None
         self._episode_start = None
-        self._grid = _action_grid(self.model, config, model_path)
+        #: the discrete action set the model acts on: a drive grid's shape, a palette's
+        #: name, or None (the env's continuous actions)
+        self.action_set, self._to_env_action = _discrete_actions(
+            self.model, config, model_path, self.config
+        )
 
     def reset(self, seed: int | None = None, n_envs: int = 1) -> None:
         super().reset(seed, n_envs)
@@ -222,9 +227,9 @@ class SB3Policy(Policy):
         return self._to_env(action)
 
     def _to_env(self, action):
-        if self._grid is None:
+        if self._to_env_action is None:
             return action
-        return grid_to_action(self.config, self._grid, action)
+        return self._to_env_action(action)
 
 
 def _run_label(saved: SavedModel) -> str:
@@ -234,12 +239,30 @@ def _run_label(saved: SavedModel) -> str:
     return folder.name
 
 
-def _action_grid(model, config: dict, model_path: Path) -> tuple[int, int] | None:
-    """The drive grid a model acts on, read from the model's own action space (a
-    ``MultiDiscrete`` of (frequencies, voltages)), checked against its configuration."""
+def _discrete_actions(model, config: dict, model_path: Path, task_config):
+    """(action set, indices -> env actions) of a model on discrete actions (``(None,
+    None)``: continuous): a drive
+    grid (``MultiDiscrete`` (frequencies, voltages)) or the gait palette (``Discrete``),
+    read from the model's own action space and checked against its configuration."""
     from gymnasium import spaces
 
     space = model.action_space
+    saved_grid, saved_palette = config.get("action_grid"), config.get("action_palette")
+    if isinstance(space, spaces.Discrete):
+        palette_name = saved_palette or "gaits"
+        palette = GaitPalette.of(task_config, palette_name)
+        if saved_grid is not None or palette.size != int(space.n):
+            raise ValueError(
+                f"model {str(model_path)!r} acts on {space} but the gait palette of this env "
+                f"has {palette.size} drives"
+                + (f" (its configuration names the action grid {saved_grid})" if saved_grid else "")
+            )
+        return palette_name, palette.to_action
+    if saved_palette is not None:
+        raise ValueError(
+            f"model {str(model_path)!r}: its configuration names the action palette "
+            f"{saved_palette!r} but the model's action space is {space}"
+        )
     grid = None
     if isinstance(space, spaces.MultiDiscrete):
         if space.nvec.shape != (2,):
@@ -248,10 +271,11 @@ def _action_grid(model, config: dict, model_path: Path) -> tuple[int, int] | Non
                 "grid has two axes (frequencies, voltages)"
             )
         grid = (int(space.nvec[0]), int(space.nvec[1]))
-    saved = config.get("action_grid")
-    if saved is not None and (grid is None or tuple(saved) != grid):
+    if saved_grid is not None and (grid is None or tuple(saved_grid) != grid):
         raise ValueError(
-            f"model {str(model_path)!r}: its configuration names the action grid {saved} but "
-            f"the model's action space is {space}"
+            f"model {str(model_path)!r}: its configuration names the action grid {saved_grid} "
+            f"but the model's action space is {space}"
         )
-    return grid
+    if grid is None:
+        return None, None
+    return grid, lambda action: grid_to_action(task_config, grid, action)

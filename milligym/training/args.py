@@ -18,14 +18,26 @@ PLAIN_FLAGS = ("overwrite",)
 
 @dataclass
 class Args:
-    """Train a stable-baselines3 agent on MilliGait-v0 (or any registered env id)."""
+    """Train a stable-baselines3 agent on MilliGait-v1 (or any registered env id)."""
 
     algo: str = "ppo"
     """algorithm: ppo, sac, td3, a2c (stable-baselines3) or recurrentppo (sb3-contrib)"""
-    env_id: str = "MilliGait-v0"
-    """Gymnasium env id; MilliGait ids train on the native batched SB3 adapter"""
+    env_id: str = "MilliGait-v1"
+    """Gymnasium env id; MilliGait ids train on the native batched SB3 adapter (v1 runs
+    take hyperparams/<algo>_v1.json where it exists: the gait palette, randomisation on
+    and a warm start from a tuned switcher)"""
     env_kwargs: list[str] = field(default_factory=list)
     """env keyword arguments as key=value (Python literals), e.g. course='random'"""
+    robot: str | None = None
+    """robot to train (biped, quadruped, hexapod; the same as --env-kwargs robot=...);
+    MilliGait-v1 runs take that robot's defaults from the hyperparameter file"""
+    warm_start: str | None = None
+    """start the policy as a copy of a tuned hand-coded switcher: reactive, planner or
+    none (default: the hyperparameter file's, see milligym/training/imitation.py)"""
+    warm_start_episodes: int | None = None
+    """demonstration missions the warm start's teacher plays (default: config file)"""
+    warm_start_epochs: int | None = None
+    """passes of cloning over the demonstrations (default: config file)"""
     n_envs: int | None = None
     """parallel lanes (default: the algorithm's config file)"""
     total_timesteps: int | None = None

@@ -108,6 +108,8 @@ class Training(BaseCallback):
 
     ``evaluations``, ``next_eval`` and ``next_checkpoint`` start from a resumed
     checkpoint's values (or empty / the first multiples for a new run).
+    ``evaluate_at_start`` adds an evaluation at step 0 of a new run (a warm-started
+    policy: the clone itself competes for ``best_model.zip``).
     """
 
     def __init__(
@@ -124,6 +126,7 @@ class Training(BaseCallback):
         next_checkpoint: int,
         clock: RunClock,
         keep_checkpoints: int = 3,
+        evaluate_at_start: bool = False,
     ) -> None:
         super().__init__()
         self.run_dir = run_dir
@@ -137,6 +140,7 @@ class Training(BaseCallback):
         self.next_checkpoint = int(next_checkpoint)
         self.clock = clock
         self.keep = int(keep_checkpoints)
+        self.evaluate_at_start = bool(evaluate_at_start)
         self.interrupted = False
         self.last_checkpoint_step: int | None = None
         self._previous_handler = None
@@ -148,6 +152,8 @@ class Training(BaseCallback):
         self._t0 = time.perf_counter()
         self._steps0 = self.num_timesteps
         self._previous_handler = signal.signal(signal.SIGINT, self._on_sigint)
+        if self.evaluate_at_start and self.num_timesteps == 0 and not self.evaluations.timesteps:
+            self.evaluate()
 
     def _on_training_end(self) -> None:
         if self._previous_handler is not None:

@@ -34,14 +34,63 @@ RESUME_FIXED = {
     "checkpoint_freq": "checkpoint_freq",
     "init_action": "init_action",
     "hp": "hp_overrides",
+    "robot": "env_kwargs",
+    "warm_start": "warm_start",
+    "warm_start_episodes": "warm_start",
+    "warm_start_epochs": "warm_start",
 }
+#: warm-start choices of ``--warm-start`` (``none``: train from scratch)
+WARM_STARTS = ("reactive", "planner", "none")
 
 
-def load_hyperparams(algo: str) -> dict:
+def task_version(env_id: str) -> str | None:
+    """``"v0"`` / ``"v1"`` for a MilliGait id, ``None`` for any other env."""
+    if not is_milligait(env_id):
+        return None
+    from milligym.envs.task import TaskConfig
+    from milligym.registration import registered_kwargs
+
+    return TaskConfig(**registered_kwargs(env_id)).version
+
+
+def load_hyperparams(algo: str, env_id: str | None = None, robot: str | None = None) -> dict:
+    """The hyperparameter file of ``algo`` for ``env_id``'s task: ``<algo>_v1.json`` for
+    MilliGait-v1 ids where it exists, else ``<algo>.json``; its ``"robots"`` section
+    (per-robot defaults) merged in for ``robot``."""
+    version = task_version(env_id) if env_id is not None else None
     path = HYPERPARAM_DIR / f"{algo}.json"
+    if (
+        version is not None
+        and version != "v0"
+        and (HYPERPARAM_DIR / f"{algo}_{version}.json").is_file()
+    ):
+        path = HYPERPARAM_DIR / f"{algo}_{version}.json"
     if not path.is_file():
         raise ValueError(f"no hyperparameter file for {algo!r} ({path})")
-    return json.loads(path.read_text())
+    hp = json.loads(path.read_text())
+    per_robot = hp.pop("robots", {})
+    row = per_robot.get(robot or "biped", {})
+    for key, value in row.items():
+        if isinstance(value, dict) and isinstance(hp.get(key), dict):
+            hp[key] = {**hp[key], **value}
+        else:
+            hp[key] = value
+    hp["file"] = path.name
+    return hp
+
+
+def env_robot(args: Args) -> str | None:
+    """The robot a run trains (``--robot`` or ``robot=`` in ``--env-kwargs``)."""
+    kwargs = parse_key_values(args.env_kwargs, "--env-kwargs")
+    given = kwargs.get("robot")
+    if args.robot is not None and given is not None and given != args.robot:
+        raise ValueError(
+            f"--robot {args.robot} and --env-kwargs robot={given!r} disagree; give one"
+        )
+    robot = args.robot if args.robot is not None else given
+    if robot is not None and not isinstance(robot, str):
+        raise ValueError(f"--robot must be a robot name, got {robot!r}")
+    return robot
 
 
 def algo_class(algo: str):
@@ -96,22 +145,45 @@ def resolve(args: Args) -> dict:
         raise ValueError(
             f"--checkpoint-freq must be a positive integer, got {args.checkpoint_freq}"
         )
-    hp = load_hyperparams(args.algo)
+    hp = load_hyperparams(args.algo, args.env_id, env_robot(args))
     options = run_options(args, hp)
     check_hyperparams(args.algo, options["hp_overrides"])
     if is_milligait(args.env_id):
         from milligym.envs.options import split_env_kwargs
 
         split_env_kwargs(args.env_id, options["env_kwargs"])
-    if options["n_envs"] >= seeds.TRAIN_SEED_STRIDE:
+    if options["n_envs"] >= seeds.DEMONSTRATION_OFFSET:
         raise ValueError(
-            f"--n-envs must be below {seeds.TRAIN_SEED_STRIDE}, got {options['n_envs']}"
+            f"--n-envs must be below {seeds.DEMONSTRATION_OFFSET}, got {options['n_envs']}"
         )
+    if options["warm_start"] is not None:
+        if options["warm_start"]["teacher"] not in WARM_STARTS[:-1]:
+            raise ValueError(
+                f"warm-start teacher must be one of {', '.join(WARM_STARTS[:-1])}, got "
+                f"{options['warm_start']['teacher']!r}"
+            )
+        if task_version(args.env_id) != "v1" or hp.get("action_palette") is None:
+            raise ValueError(
+                f"--warm-start {options['warm_start']['teacher']} needs a MilliGait-v1 env and "
+                f"a hyperparameter file with an action_palette; {args.env_id} with "
+                f"{hp['file']} has none (pass --warm-start none)"
+            )
+        if args.algo not in ("ppo", "a2c"):
+            raise ValueError(
+                f"--warm-start clones into a feed-forward actor-critic (ppo, a2c), not "
+                f"{args.algo}; pass --warm-start none"
+            )
+        for key in ("episodes", "epochs"):
+            value = options["warm_start"].get(key)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"warm_start {key} must be a positive integer, got {value!r}")
     return {
         **options,
         "total_timesteps": args.total_timesteps or hp["total_timesteps"],
         "policy": hp["policy"],
+        "hyperparameter_file": hp["file"],
         "action_grid": hp.get("action_grid"),
+        "action_palette": hp.get("action_palette"),
         "hyperparams": {**hp["kwargs"], **options["hp_overrides"]},
         "train_seed": seeds.training_seed(args.seed),
         "eval_seed_base": seeds.EVAL_SEED_BASE,
@@ -123,10 +195,41 @@ def resolve(args: Args) -> dict:
 def run_options(args: Args, hp: dict) -> dict:
     """The options that define a run (:data:`RESUME_FIXED`), resolved against the
     algorithm's hyperparameter file ``hp``."""
+    env_kwargs = {**hp.get("env_kwargs", {}), **parse_key_values(args.env_kwargs, "--env-kwargs")}
+    robot = env_robot(args)
+    if robot is not None:
+        env_kwargs["robot"] = robot
+    if args.warm_start is not None and args.warm_start not in WARM_STARTS:
+        raise ValueError(
+            f"--warm-start must be one of {', '.join(WARM_STARTS)}, got {args.warm_start!r}"
+        )
+    warm = hp.get("warm_start")
+    if args.warm_start == "none":
+        warm = None
+    elif args.warm_start is not None:
+        if warm is None:
+            raise ValueError(
+                f"--warm-start {args.warm_start}: {hp['file']} has no warm_start section (it "
+                "names the demonstration episodes and epochs); use a MilliGait-v1 env"
+            )
+        warm = {**warm, "teacher": args.warm_start}
+    sizes = {
+        "episodes": args.warm_start_episodes,
+        "epochs": args.warm_start_epochs,
+    }
+    given_sizes = {k: v for k, v in sizes.items() if v is not None}
+    if given_sizes and warm is None:
+        raise ValueError(
+            "--warm-start-episodes / --warm-start-epochs need a warm start (a MilliGait-v1 "
+            "run, not --warm-start none)"
+        )
+    if warm is not None:
+        warm = {**warm, **given_sizes}
     return {
         "algo": args.algo,
         "env_id": args.env_id,
-        "env_kwargs": parse_key_values(args.env_kwargs, "--env-kwargs"),
+        "env_kwargs": env_kwargs,
+        "warm_start": warm,
         "n_envs": args.n_envs or hp["n_envs"],
         "seed": args.seed,
         "device": args.device,
@@ -144,7 +247,8 @@ def check_resume_options(args: Args, saved: dict) -> None:
     given = [name for name in RESUME_FIXED if name in args.given]
     if not given:
         return
-    fresh = run_options(args, load_hyperparams(saved["algo"]))
+    robot = saved.get("env_kwargs", {}).get("robot")
+    fresh = run_options(args, load_hyperparams(saved["algo"], saved["env_id"], robot))
     for name in given:
         key = RESUME_FIXED[name]
         if fresh[key] != saved.get(key):

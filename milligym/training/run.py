@@ -54,6 +54,7 @@ class Plan:
     resume_from: Path | None = None
     state: Any = None
     replace_existing: bool = False
+    warm_start: dict | None = None  # what the warm start measured (a new run only)
 
 
 def make_env(config: dict, *, evaluation: bool = False):
@@ -64,15 +65,10 @@ def make_env(config: dict, *, evaluation: bool = False):
     else:
         n, seed = config["n_envs"], config["train_seed"]
     if is_milligait(env_id):
-        import gymnasium as gym
-
-        from milligym.envs.options import episode_steps, split_env_kwargs
+        from milligym.envs.options import episode_steps
         from milligym.envs.sb3 import MilliGaitSB3VecEnv
 
-        spec = gym.spec(env_id)
-        kwargs, steps = split_env_kwargs(env_id, {**spec.kwargs, **env_kwargs})
-        # a rare simulator failure truncates that lane's episode instead of ending the run
-        kwargs = {"on_simulation_error": "truncate", **kwargs}
+        kwargs, steps = task_kwargs(config)
         return MilliGaitSB3VecEnv(
             num_envs=n,
             max_episode_steps=episode_steps(env_id, kwargs, steps),
@@ -83,6 +79,19 @@ def make_env(config: dict, *, evaluation: bool = False):
     from stable_baselines3.common.env_util import make_vec_env
 
     return make_vec_env(env_id, n_envs=n, seed=seed, env_kwargs=env_kwargs)
+
+
+def task_kwargs(config: dict) -> tuple[dict, int | None]:
+    """(task keyword arguments, explicit episode steps) of a MilliGait run: the registered
+    ones updated by ``env_kwargs``; a rare simulator failure truncates that lane's episode
+    instead of ending the run."""
+    import gymnasium as gym
+
+    from milligym.envs.options import split_env_kwargs
+
+    env_id = config["env_id"]
+    kwargs, steps = split_env_kwargs(env_id, {**gym.spec(env_id).kwargs, **config["env_kwargs"]})
+    return {"on_simulation_error": "truncate", **kwargs}, steps
 
 
 # --------------------------------------------------------------------------- planning
@@ -155,13 +164,15 @@ def build(plan: Plan):
     cls = algo_class(config["algo"])
     venv = VecMonitor(make_env(config))
     eval_env = VecMonitor(make_env(config, evaluation=True))
-    grid = config.get("action_grid")
-    if grid is not None and is_milligait(config["env_id"]):
-        from milligym.training import grid as action_grid
+    discrete = None
+    if is_milligait(config["env_id"]):
+        from milligym.training import grid as action_sets
 
         task_cfg = venv.venv.task.config
-        venv = action_grid.wrap(venv, task_cfg, grid)
-        eval_env = action_grid.wrap(eval_env, task_cfg, grid)
+        discrete = action_sets.discrete_actions(config, task_cfg)
+        if discrete is not None:
+            venv = action_sets.wrap(venv, *discrete)
+            eval_env = action_sets.wrap(eval_env, *discrete)
     if plan.state is not None:
         from milligym.training.callbacks import adapter_of
 
@@ -199,9 +210,34 @@ def build(plan: Plan):
             + (f" with --hp {overrides}" if overrides else "")
             + f": {error}"
         ) from None
-    if plan.resume_from is None and grid is None:
+    norm = venv if config["normalize"] else None
+    if plan.resume_from is None and discrete is None:
         initialise_policy_mean(model, venv, config.get("init_action", "none"))
-    return model, venv, eval_env, (venv if config["normalize"] else None)
+    if plan.resume_from is None and config.get("warm_start") is not None:
+        plan.warm_start = _warm_start(model, norm, config, venv)
+    return model, venv, eval_env, norm
+
+
+def _warm_start(model, norm, config: dict, venv) -> dict:
+    from milligym.training.callbacks import adapter_of
+    from milligym.training.imitation import warm_start
+
+    spec = config["warm_start"]
+    print(
+        f"warm start: {spec['teacher']} plays {spec['episodes']} demonstration missions, "
+        f"then {spec['epochs']} epochs of cloning ...",
+        flush=True,
+    )
+    kwargs, _ = task_kwargs(config)
+    report = warm_start(model, norm, config, adapter_of(venv).task.config, kwargs)
+    print(
+        f"warm start: teacher {report['teacher_mean_return']:.1f} mean return, "
+        f"{100 * report['teacher_success']:.0f} % success over {report['steps']} steps "
+        f"({report['collect_s']:.0f} s); clone agrees on {100 * report['accuracy']:.1f} % "
+        f"of them ({report['clone_s']:.0f} s)",
+        flush=True,
+    )
+    return report
 
 
 def _prepare_folder(plan: Plan) -> None:
@@ -218,6 +254,8 @@ def _prepare_folder(plan: Plan) -> None:
         print(f"--overwrite: the old run folder was moved to {aside}")
     run_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_json(run_dir / "config.json", plan.config)
+    if plan.warm_start is not None:
+        atomic_write_json(run_dir / "warm_start.json", plan.warm_start)
 
 
 # --------------------------------------------------------------------------- training
@@ -243,6 +281,7 @@ def train(args: Args) -> Path:
         next_eval=config["eval_freq"] if state is None else state.next_eval,
         next_checkpoint=config["checkpoint_freq"] if state is None else state.next_checkpoint,
         clock=clock,
+        evaluate_at_start=state is None and config.get("warm_start") is not None,
     )
     start_steps = int(model.num_timesteps)
     remaining = int(config["total_timesteps"]) - start_steps
@@ -291,6 +330,8 @@ def train(args: Args) -> Path:
         "evaluations": len(history.timesteps),
         "resumed_from": str(plan.resume_from) if plan.resume_from else None,
     }
+    if (run_dir / "warm_start.json").is_file():
+        summary["warm_start"] = json.loads((run_dir / "warm_start.json").read_text())
     clock.record()
     atomic_write_json(run_dir / "summary.json", summary)
     print(json.dumps(summary, indent=2))

@@ -16,6 +16,8 @@ def _train(tmp_path, *extra, name="run"):
     cmd = [
         sys.executable,
         str(ROOT / "train.py"),
+        # the fast v0 task unless a test names its env (or resumes a run, which keeps its own)
+        *([] if {"--env-id", "--resume"} & set(extra) else ["--env-id", "MilliGait-v0"]),
         "--output-dir",
         str(tmp_path),
         "--run-name",
@@ -148,3 +150,68 @@ def test_train_bad_options(tmp_path, argv, message):
     proc = _train(tmp_path, *argv)
     assert proc.returncode == 2
     assert message in proc.stderr
+
+
+def test_v1_warm_started_run_clones_acts_on_the_palette_and_resumes(tmp_path):
+    from milligym.agents.sb3_policy import SB3Policy
+    from milligym.envs.task import TaskConfig
+
+    small = [
+        "--env-id",
+        "MilliGait-v1",
+        "--warm-start",
+        "reactive",
+        "--warm-start-episodes",
+        "16",
+        "--warm-start-epochs",
+        "2",
+        "--hp",
+        "n_steps=32",
+        "batch_size=64",
+    ]
+    proc = _train(tmp_path, *small, "--total-timesteps", "256", name="ws")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    run = tmp_path / "ws"
+    config = json.loads((run / "config.json").read_text())
+    assert config["hyperparameter_file"] == "ppo_v1.json"
+    assert config["action_palette"] == "gaits" and config["env_kwargs"]["randomize"] is True
+    report = json.loads((run / "warm_start.json").read_text())
+    assert report["teacher"] == "reactive" and report["episodes"] == 16
+    assert 0.0 <= report["accuracy"] <= 1.0 and report["steps"] >= 16
+    policy = SB3Policy(TaskConfig(version="v1", robot="biped"), run)
+    assert policy.action_set == "gaits"
+    import numpy as np
+
+    steps = np.load(run / "eval" / "evaluations.npz")["timesteps"]
+    assert steps[0] == 0 and list(steps[1:]) == [128, 256]  # the clone itself is evaluated
+    # a resume continues without a second warm start, and may not change it
+    proc = _train(tmp_path, "--resume", str(run), "--total-timesteps", "512")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "warm start:" not in proc.stdout
+    proc = _train(
+        tmp_path, "--resume", str(run), "--total-timesteps", "768", "--warm-start", "planner"
+    )
+    assert proc.returncode == 2 and "--warm-start cannot change" in proc.stderr
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--env-id", "MilliGait-v0", "--warm-start", "planner"], "no warm_start section"),
+        (["--env-id", "MilliGait-v1", "--warm-start", "oracle"], "--warm-start must be one of"),
+        (
+            ["--env-id", "MilliGait-v1", "--robot", "quadruped", "--env-kwargs", "robot='hexapod'"],
+            "disagree",
+        ),
+        (["--env-id", "MilliGait-v1", "--warm-start-episodes", "0"], "positive integer, got 0"),
+        (
+            ["--env-id", "MilliGait-v1", "--algo", "recurrentppo", "--warm-start", "planner"],
+            "no warm_start section",
+        ),
+    ],
+)
+def test_train_bad_warm_start_options(tmp_path, argv, message):
+    proc = _train(tmp_path, *argv)
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert message in proc.stderr
+    assert not (tmp_path / "run").exists()

@@ -19,6 +19,8 @@ from milligym.evaluation import evaluate  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 TINY = [
+    "--env-id",
+    "MilliGait-v0",
     "--n-envs",
     "4",
     "--total-timesteps",
@@ -70,7 +72,7 @@ def test_1_a_checkpoint_evaluates_like_its_run_folder(tiny_run):
 
     final = tiny_run / "checkpoints" / "ckpt_256.zip"
     policy = make_policy(str(final), TaskConfig())
-    assert policy._grid == (32, 11) and policy._norm is not None
+    assert policy.action_set == (32, 11) and policy._norm is not None
     a = evaluate([str(final)], episodes=2, progress=False, env_id="MilliGait-v0")
     b = evaluate([str(tiny_run / "model.zip")], episodes=2, progress=False, env_id="MilliGait-v0")
     assert list(a.values())[0].episodes["return"] == list(b.values())[0].episodes["return"]
@@ -118,7 +120,7 @@ def test_2_rl_zoo3_models_get_their_statistics_and_grid(tmp_path):
     saved = locate_model(model)
     assert saved.layout == "rl-zoo3" and saved.stats is not None
     policy = make_policy(str(model), TaskConfig())
-    assert policy._grid == (32, 11) and policy._norm is not None
+    assert policy.action_set == (32, 11) and policy._norm is not None
 
 
 def test_3_training_and_held_out_seeds_are_disjoint_by_construction():
@@ -254,7 +256,19 @@ def test_10_max_episode_steps_in_env_kwargs_is_the_time_limit(tmp_path):
 def test_10_failed_starts_are_clear_and_leave_no_folder(tmp_path, capsys, argv, message):
     from milligym.training.run import main
 
-    code = main(["--output-dir", str(tmp_path), "--run-name", "r", "--progress", "false", *argv])
+    code = main(
+        [
+            "--env-id",
+            "MilliGait-v0",
+            "--output-dir",
+            str(tmp_path),
+            "--run-name",
+            "r",
+            "--progress",
+            "false",
+            *argv,
+        ]
+    )
     err = capsys.readouterr().err
     assert code == 2 and message in err
     assert not (tmp_path / "r").exists()

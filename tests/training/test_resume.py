@@ -16,6 +16,8 @@ pytest.importorskip("stable_baselines3")
 
 ROOT = Path(__file__).resolve().parents[2]
 RUN = [
+    "--env-id",
+    "MilliGait-v0",
     "--n-envs",
     "4",
     "--total-timesteps",

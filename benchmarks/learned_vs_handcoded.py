@@ -1,0 +1,187 @@
+"""Trained policies against the tuned hand-coded switchers on many held-out v1 episodes.
+
+``python benchmarks/learned_vs_handcoded.py --runs runs/a runs/b runs/c --episodes 500``
+
+Every run folder (``train.py`` output) is played on the held-out seeds ``--seed-base`` ..
+(default 1,000,000, the standard suite's) of each entry of its robot - tracked / onboard
+sensing x randomisation off / on - beside the tuned ``reactive`` and ``planner``
+switchers, all on the same episodes (common random numbers). Runs of the same robot are
+training seeds of one configuration: the table gives each seed's mean return and their
+mean and spread (sd over seeds).
+
+Per policy: mean return with its 95 % interval (1.96 sd / sqrt n), the success rate, the
+energy per metre (all episodes' charging energy over all their distance, mJ/mm) and the
+paired difference to ``reactive`` with its 95 % interval (the same episodes, so the
+difference's interval is much narrower than the two returns' intervals).
+
+``--shifted`` draws the courses from :data:`SHIFTED_COURSES` instead of the robot's own
+``RandomCourseSpec``: more, higher barriers, longer rough stretches and patches - courses
+no policy was trained or tuned on. Writes ``--out`` (JSON) and prints a Markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from milligym._io import atomic_write_json
+from milligym.agents import make_policy
+from milligym.agents.play import play
+from milligym.agents.scores import mean_ci
+from milligym.envs.robot_tasks import ROBOT_TASKS
+from milligym.envs.task import TaskConfig
+
+#: courses unlike the training distribution (per robot): 2-4 barriers at the upper half of
+#: the robot's barrier heights, 1-2 rough stretches and patches of other lengths
+SHIFTED_COURSES = {
+    "biped": replace(
+        ROBOT_TASKS["biped"].course,
+        barriers=(2, 4),
+        barrier_height_m=(0.6e-3, 1.3e-3),
+        rough_stretches=(1, 2),
+        rough_length_m=(0.015, 0.03),
+        patches=(1, 1),
+        patch_length_m=(0.01, 0.03),
+    ),
+    "quadruped": replace(
+        ROBOT_TASKS["quadruped"].course,
+        barriers=(2, 4),
+        barrier_height_m=(0.5e-3, 0.9e-3),
+        rough_stretches=(1, 2),
+        rough_length_m=(0.03, 0.08),
+        patches=(1, 2),
+        patch_length_m=(0.02, 0.06),
+    ),
+    "hexapod": replace(
+        ROBOT_TASKS["hexapod"].course,
+        barriers=(2, 4),
+        barrier_height_m=(0.5e-3, 0.9e-3),
+        rough_stretches=(1, 2),
+        rough_length_m=(0.03, 0.08),
+        patches=(1, 2),
+        patch_length_m=(0.02, 0.06),
+    ),
+}
+HAND_CODED = ("reactive", "planner")
+
+
+def run_robot(run: Path) -> str:
+    config = json.loads((Path(run) / "config.json").read_text())
+    return config.get("env_kwargs", {}).get("robot", "biped")
+
+
+def policy_row(episodes, reference) -> dict:
+    row = {
+        "return": mean_ci(episodes.returns),
+        "success": float(episodes.success.mean()),
+        "energy_per_mm_mj": float(episodes.energy_mj.sum() / max(episodes.distance_mm.sum(), 1e-9)),
+    }
+    if reference is not None:
+        row["minus_reactive"] = mean_ci(episodes.returns - reference.returns)
+    return row
+
+
+def evaluate(runs, episodes: int, seed_base: int, modes, shifted: bool, progress=print) -> list:
+    by_robot: dict[str, list[Path]] = {}
+    for run in runs:
+        by_robot.setdefault(run_robot(run), []).append(Path(run))
+    seeds = range(seed_base, seed_base + episodes)
+    out = []
+    for robot, robot_runs in by_robot.items():
+        for mode in modes:
+            for randomize in (False, True):
+                kwargs = {"version": "v1", "robot": robot, "obs_mode": mode, "randomize": randomize}
+                if shifted:
+                    kwargs["random_course_spec"] = SHIFTED_COURSES[robot]
+                config = TaskConfig(**kwargs).resolved()
+                name = f"{robot}/{mode}/{'randomized' if randomize else 'nominal'}"
+                started = time.perf_counter()
+                played = {p: play(make_policy(p, config), kwargs, seeds) for p in HAND_CODED}
+                for run in robot_runs:
+                    played[str(run)] = play(make_policy(str(run), config), kwargs, seeds)
+                rows = {p: policy_row(e, played["reactive"]) for p, e in played.items()}
+                means = [rows[str(r)]["return"]["mean"] for r in robot_runs]
+                entry = {
+                    "entry": name,
+                    "episodes": episodes,
+                    "shifted": shifted,
+                    "policies": rows,
+                    "learned_mean_over_seeds": float(np.mean(means)),
+                    "learned_sd_over_seeds": float(np.std(means, ddof=1))
+                    if len(means) > 1
+                    else 0.0,
+                    "seconds": time.perf_counter() - started,
+                }
+                out.append(entry)
+                progress(
+                    f"{name}: reactive {rows['reactive']['return']['mean']:.1f}, planner "
+                    f"{rows['planner']['return']['mean']:.1f}, learned "
+                    + ", ".join(f"{m:.1f}" for m in means)
+                    + f" ({entry['seconds']:.0f} s)"
+                )
+    return out
+
+
+def markdown(entries: list) -> str:
+    lines = [
+        "| entry | policy | return [95 % CI] | success | mJ/mm | minus reactive [95 % CI] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for e in entries:
+        for name, row in e["policies"].items():
+            r = row["return"]
+            label = name if name in HAND_CODED else Path(name).name
+            diff = row.get("minus_reactive")
+            diff_text = (
+                "-"
+                if name == "reactive"
+                else f"{diff['mean']:+.1f} [{diff['ci_low']:+.1f}, {diff['ci_high']:+.1f}]"
+            )
+            lines.append(
+                f"| {e['entry']} | {label} | {r['mean']:.1f} "
+                f"[{r['ci_low']:.1f}, {r['ci_high']:.1f}] | {100 * row['success']:.0f} % "
+                f"| {row['energy_per_mm_mj']:.3f} | {diff_text} |"
+            )
+        lines.append(
+            f"| {e['entry']} | **learned, mean (sd) over seeds** | "
+            f"**{e['learned_mean_over_seeds']:.1f} ({e['learned_sd_over_seeds']:.1f})** | | | |"
+        )
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--runs", nargs="+", required=True, help="train.py run folders")
+    parser.add_argument("--episodes", type=int, default=500)
+    parser.add_argument("--seed-base", type=int, default=1_000_000)
+    parser.add_argument("--modes", nargs="+", default=["tracked", "onboard"])
+    parser.add_argument("--shifted", action="store_true", help="courses of SHIFTED_COURSES")
+    parser.add_argument("--out", type=Path, default=None, help="JSON file to write")
+    args = parser.parse_args(argv)
+    from milligym import seeds as seed_ranges
+
+    try:
+        seed_ranges.check_evaluation_seeds(args.seed_base, args.episodes)
+        for run in args.runs:
+            if not (Path(run) / "config.json").is_file():
+                raise ValueError(f"--runs {run}: not a train.py run folder (no config.json)")
+    except ValueError as error:
+        parser.error(str(error))
+    entries = evaluate(args.runs, args.episodes, args.seed_base, args.modes, args.shifted)
+    text = markdown(entries)
+    print(text)
+    if args.out is not None:
+        atomic_write_json(
+            args.out, {"command": "python benchmarks/learned_vs_handcoded.py", "entries": entries}
+        )
+        args.out.with_suffix(".md").write_text(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,204 @@
+"""Warm start by imitation: the policy starts as a copy of a tuned hand-coded switcher.
+
+Why (``docs/training.md``, v1 attempts 1-3): on ``MilliGait-v1`` a failed mission refunds
+its progress, so until a policy can arrive on the tight budgets every movement returns
+``-w_E E < 0`` and standing still returns 0. PPO started from scratch finds that plateau
+and stays on it. The tuned baselines arrive in 86-97 % of missions; started from a copy of
+one, PPO begins where the hand-coded policy ends and can only be selected over it
+(``best_model.zip`` is chosen on the periodic-evaluation seeds) if it improves on it.
+
+Steps (:func:`warm_start`):
+
+1. **Demonstrations.** The teacher (``reactive`` or ``planner``, with its shipped tuned
+   parameters for the task) plays ``episodes`` missions of the training distribution, on
+   the run's own demonstration seeds (:func:`milligym.seeds.demonstration_seed`, inside
+   the training block: never an evaluation seed). Each chosen drive is projected onto
+   the action palette before it is played, so the demonstrations are exactly what the
+   student can do.
+2. **Normalisation.** The VecNormalize statistics start from the demonstrations: the
+   observation mean and variance, and the discounted-return variance VecNormalize itself
+   would have accumulated over them.
+3. **Cloning.** Cross-entropy of the teacher's palette index under the policy plus
+   ``vf_coef`` x the squared error of the value head against the demonstrations'
+   discounted normalised returns-to-go (an episode's end is terminal), Adam over
+   ``epochs`` passes in minibatches, on a generator seeded from the run seed.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from milligym import seeds as seed_ranges
+from milligym.agents.palette import GaitPalette
+from milligym.agents.play import play
+from milligym.agents.registry import make_policy
+
+#: teachers a run may start from
+TEACHERS = ("reactive", "planner")
+
+
+@dataclass(frozen=True)
+class Demonstrations:
+    """Steps of the teacher's episodes in episode order (raw observations)."""
+
+    obs: np.ndarray  # (N, obs_dim) float32
+    actions: np.ndarray  # (N,) palette indices
+    rewards: np.ndarray  # (N,)
+    episode_end: np.ndarray  # (N,) True on an episode's last step
+    episode_returns: np.ndarray  # (episodes,)
+    success: np.ndarray  # (episodes,)
+
+
+def collect(
+    teacher: str, task_config: Any, env_kwargs: dict, palette: GaitPalette, seeds
+) -> Demonstrations:
+    """Play ``teacher`` on one episode per seed, its drives projected onto ``palette``."""
+    if teacher not in TEACHERS:
+        raise ValueError(
+            f"warm-start teacher must be one of {', '.join(TEACHERS)}, got {teacher!r}"
+        )
+    policy = make_policy(teacher, task_config)
+    steps: dict[int, list[tuple[np.ndarray, int, float]]] = {}
+    offset = [0]
+
+    def act(obs, info):
+        return palette.to_action(palette.nearest(policy.act(obs, info)))
+
+    def record(obs, actions, rewards, live):
+        chosen = palette.nearest(actions)
+        for lane in np.flatnonzero(live):
+            steps.setdefault(offset[0] + lane, []).append(
+                (obs[lane].astype(np.float32), int(chosen[lane]), float(rewards[lane]))
+            )
+
+    class _Projected:
+        def reset(self, seed=None, n_envs=1):
+            offset[0] = len(steps)
+            policy.reset(seed=seed, n_envs=n_envs)
+
+        def act(self, obs, info):
+            return act(obs, info)
+
+    episodes = play(_Projected(), env_kwargs, seeds, record=record)
+    obs, actions, rewards, ends = [], [], [], []
+    for lane in sorted(steps):
+        lane_steps = steps[lane]
+        obs += [s[0] for s in lane_steps]
+        actions += [s[1] for s in lane_steps]
+        rewards += [s[2] for s in lane_steps]
+        ends += [False] * (len(lane_steps) - 1) + [True]
+    return Demonstrations(
+        np.asarray(obs, dtype=np.float32),
+        np.asarray(actions, dtype=np.int64),
+        np.asarray(rewards, dtype=float),
+        np.asarray(ends, dtype=bool),
+        episodes.returns,
+        episodes.success,
+    )
+
+
+def discounted(rewards: np.ndarray, episode_end: np.ndarray, gamma: float) -> np.ndarray:
+    """Discounted returns-to-go within each episode (an episode's end is terminal)."""
+    out = np.zeros(len(rewards))
+    running = 0.0
+    for k in range(len(rewards) - 1, -1, -1):
+        if episode_end[k]:
+            running = 0.0
+        running = rewards[k] + gamma * running
+        out[k] = running
+    return out
+
+
+def prime_normalization(norm, demos: Demonstrations, gamma: float) -> None:
+    """Start a VecNormalize's statistics from the demonstrations (see module docstring)."""
+    norm.obs_rms.mean = demos.obs.astype(np.float64).mean(axis=0)
+    norm.obs_rms.var = demos.obs.astype(np.float64).var(axis=0)
+    norm.obs_rms.count = float(len(demos.obs))
+    # the accumulator VecNormalize keeps: returns = returns * gamma + reward, reset at ends
+    acc = np.zeros(len(demos.rewards))
+    running = 0.0
+    for k, r in enumerate(demos.rewards):
+        running = running * gamma + r
+        acc[k] = running
+        if demos.episode_end[k]:
+            running = 0.0
+    norm.ret_rms.mean = np.float64(acc.mean())
+    norm.ret_rms.var = np.float64(acc.var())
+    norm.ret_rms.count = float(len(acc))
+
+
+def clone(
+    model,
+    norm,
+    demos: Demonstrations,
+    *,
+    epochs: int,
+    seed: int,
+    batch_size: int = 256,
+    learning_rate: float = 1e-3,
+) -> dict:
+    """Fit the policy to the demonstrations (cross-entropy + value regression)."""
+    import torch
+
+    gamma = float(model.gamma)
+    obs = demos.obs if norm is None else norm.normalize_obs(demos.obs)
+    rewards = demos.rewards if norm is None else norm.normalize_reward(demos.rewards)
+    targets = discounted(np.asarray(rewards, dtype=float), demos.episode_end, gamma)
+    policy = model.policy
+    device = policy.device
+    obs_t = torch.as_tensor(np.asarray(obs, dtype=np.float32), device=device)
+    act_t = torch.as_tensor(demos.actions, device=device)
+    ret_t = torch.as_tensor(targets, dtype=torch.float32, device=device)
+    optimiser = torch.optim.Adam(policy.parameters(), lr=learning_rate)
+    generator = torch.Generator().manual_seed(int(seed))
+    vf_coef = float(getattr(model, "vf_coef", 0.5))
+    n = len(obs_t)
+    policy.set_training_mode(True)
+    for _ in range(int(epochs)):
+        order = torch.randperm(n, generator=generator)
+        for start in range(0, n, batch_size):
+            idx = order[start : start + batch_size].to(device)
+            values, log_prob, _ = policy.evaluate_actions(obs_t[idx], act_t[idx])
+            loss = -log_prob.mean() + vf_coef * torch.mean((values.flatten() - ret_t[idx]) ** 2)
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+    policy.set_training_mode(False)
+    with torch.no_grad():
+        values, log_prob, entropy = policy.evaluate_actions(obs_t, act_t)
+        greedy = policy.get_distribution(obs_t).distribution.probs.argmax(dim=1)
+    return {
+        "accuracy": float((greedy == act_t).float().mean()),
+        "cross_entropy": float(-log_prob.mean()),
+        "entropy": float(entropy.mean()),
+        "value_rmse": float(torch.sqrt(torch.mean((values.flatten() - ret_t) ** 2))),
+    }
+
+
+def warm_start(model, norm, config: dict, task_config: Any, env_kwargs: dict) -> dict:
+    """Steps 1-3 of the module docstring for a new run; returns what it measured."""
+    spec = config["warm_start"]
+    palette = GaitPalette.of(task_config, config["action_palette"])
+    started = time.perf_counter()
+    episode_seeds = [
+        seed_ranges.demonstration_seed(config["seed"], k) for k in range(int(spec["episodes"]))
+    ]
+    demos = collect(spec["teacher"], task_config, env_kwargs, palette, episode_seeds)
+    collected = time.perf_counter()
+    if norm is not None:
+        prime_normalization(norm, demos, float(model.gamma))
+    fit = clone(model, norm, demos, epochs=int(spec["epochs"]), seed=int(config["seed"]))
+    return {
+        "teacher": spec["teacher"],
+        "episodes": len(episode_seeds),
+        "steps": len(demos.actions),
+        "teacher_mean_return": float(np.mean(demos.episode_returns)),
+        "teacher_success": float(np.mean(demos.success)),
+        "collect_s": collected - started,
+        "clone_s": time.perf_counter() - collected,
+        **fit,
+    }
