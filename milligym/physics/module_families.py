@@ -109,6 +109,17 @@ QUADRUPED_MODULES_FIT = dict(
     tumble_angle_deg=12.0,
 )
 
+#: ``python -m milligym.calibrate --family hexapod_modules --generations 10
+#: --population 16 --seeds 4`` (J = 0.38, 160 candidates, 3,059 s on a shared machine;
+#: docs/calibration/fit_hexapod_modules.md)
+HEXAPOD_MODULES_FIT = dict(
+    gain_scale=0.9346172909030728,
+    module_asymmetry_sd=0.022978965425777657,
+    flange_clearance_mm=0.5706213531595917,
+    pitch_inertia_scale=0.8646334524488949,
+    tumble_angle_deg=11.855466467159934,
+)
+
 SAGITTAL_BIPED_PARAMETERS = (
     Parameter("gain_scale", 0.8, 1.25, 1.0),
     Parameter("flange_reach", 0.5, 1.0, 1.0),

@@ -18,13 +18,15 @@ from milligym.physics.families import (
 )
 from milligym.physics.module_families import (
     BIPED_MODULES_FIT,
+    HEXAPOD_MODULES_FIT,
     QUADRUPED_MODULES_FIT,
     sagittal_biped,
+    sagittal_hexapod,
     sagittal_quadruped,
 )
 from milligym.physics.paper import mems, table2
 from milligym.physics.robot import Robot
-from milligym.physics.sagittal import SagittalRobot, split_symmetric
+from milligym.physics.sagittal import SagittalRobot
 
 
 def biped() -> Robot:
@@ -118,13 +120,15 @@ def quadruped_modules() -> SagittalRobot:
 
 
 def hexapod_modules() -> SagittalRobot:
-    """Provisional sagittal hexapod: the calibrated ``hexapod`` split into 3 modules.
-
-    Each module 1/3 of the collective parameters, at -7, 0, +7 mm along the 21 mm body,
-    feet 1.5 mm below the CoM, flanges at the body ends 0.3 mm above the feet, J of the
-    21 x 3 mm box. Not calibrated.
+    """The sagittal hexapod (Fig. 13's robot) calibrated to the paper's envelopes
+    (``HEXAPOD_MODULES_FIT``): three leg modules at -7, 0, +7 mm, pitch free, flanges at
+    the body ends, modules differing by 2.3 % per realisation. Measured on the fit (4
+    realisations, docs/calibration/fit_hexapod_modules.md): 151 mm/s at 350 Hz / 100 V
+    (paper 170), top speed 173 mm/s (400 Hz / 100 V), 0.87 mm hops at 2 Hz / 200 V
+    (paper ~1), the most efficient drive a run (eta 2.4x the hop's), tumbling at 400 Hz /
+    200 V and at none of the paper's drives; misses: no walking region.
     """
-    return split_symmetric(hexapod(), 3, flanges=True, name="hexapod_modules")
+    return sagittal_hexapod(**HEXAPOD_MODULES_FIT, name="hexapod_modules")
 
 
 #: sagittal (leg-module, pitch) presets; ``get_robot`` accepts these names too

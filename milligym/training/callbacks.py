@@ -72,9 +72,11 @@ class RunClock:
     up to its last record even though its work after the last checkpoint is redone.
     """
 
-    def __init__(self, run_dir: Path) -> None:
+    def __init__(self, run_dir: Path, started: float | None = None) -> None:
+        """``started``: the session's start (``time.perf_counter()``) when it began before
+        the run folder existed (building the model and the warm start count too)."""
         self.path = run_dir / "sessions.json"
-        self.started = time.perf_counter()
+        self.started = time.perf_counter() if started is None else float(started)
         self.sessions = self._read()
         self.sessions.append(
             {"started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "seconds": 0.0}

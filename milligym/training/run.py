@@ -263,13 +263,14 @@ def train(args: Args) -> Path:
     """Train and return the run folder (see module docstring)."""
     from milligym.training.callbacks import RunClock, Training, restore_model_state
 
+    session_started = time.perf_counter()
     plan = plan_run(args)
     model, venv, eval_env, norm = build(plan)
     _prepare_folder(plan)
     config, run_dir, state = plan.config, plan.run_dir, plan.state
     if state is not None:
         restore_model_state(model, state)
-    clock = RunClock(run_dir)
+    clock = RunClock(run_dir, started=session_started)
     callback = Training(
         run_dir,
         eval_env,
@@ -292,6 +293,7 @@ def train(args: Args) -> Path:
         + ("" if plan.resume_from is None else f", resumed from {plan.resume_from.name}")
         + f"); training seeds from {config['train_seed']:,}; {seeds.describe()}"
     )
+    learn_started = time.perf_counter()
     model.learn(
         total_timesteps=remaining,
         callback=callback,
@@ -299,6 +301,7 @@ def train(args: Args) -> Path:
         progress_bar=args.progress,
         tb_log_name="tb",
     )
+    learn_s = time.perf_counter() - learn_started
     status = "interrupted" if callback.interrupted else "finished"
     if callback.last_checkpoint_step != model.num_timesteps:
         # the end of training is a rollout boundary (exact); an interruption is not
@@ -323,7 +326,9 @@ def train(args: Args) -> Path:
         "wall_time_s": clock.total_s,
         "this_session_s": clock.session_s,
         "sessions": len(clock.sessions),
-        "steps_per_second": (model.num_timesteps - start_steps) / max(clock.session_s, 1e-9),
+        # training steps over the time of learn() (the session's wall time also holds the
+        # start: building the envs and model, a warm start)
+        "steps_per_second": (model.num_timesteps - start_steps) / max(learn_s, 1e-9),
         "best_eval_return": history.best_mean,
         "best_eval_step": history.best_step,
         "last_eval_return": float(np.mean(history.results[-1])) if history.results else None,

@@ -336,3 +336,18 @@ def test_calibrated_quadruped_runs_under_the_top_speed_and_tumbles_at_the_corner
     assert 0.10 < speed[0] < 0.2125 and tumble[0] == 0.0
     assert tumble[1] == 1.0
     assert tumble[2] == 0.0 and table["hop_fraction"][0, 2] == 1.0
+
+
+def test_calibrated_hexapod_runs_under_the_top_speed_hops_near_1_mm_and_tumbles_at_the_corner():
+    """hexapod_modules (HEXAPOD_MODULES_FIT), measured as its calibration measured it:
+    151 mm/s at 350 Hz / 100 V (paper 170, envelope 212.5), 0.87 mm hops at 2 Hz / 200 V
+    (paper ~1), tumbling at 400 Hz / 200 V and not at the paper's drives."""
+    from milligym.calibration.objective import evaluate_points
+
+    drives = [(350.0, 100.0), (400.0, 200.0), (2.0, 200.0)]
+    table = evaluate_points([get_robot("hexapod_modules")], drives, range(4), window_s=1.0)
+    speed, tumble = table["speed_mps"][0], table["tumble_fraction"][0]
+    assert 0.1275 < speed[0] < 0.2125 and tumble[0] == 0.0
+    assert tumble[1] == 1.0
+    assert tumble[2] == 0.0 and table["hop_fraction"][0, 2] == 1.0
+    assert 0.7e-3 < table["jump_m"][0, 2] < 1.3e-3
