@@ -1,0 +1,28 @@
+"""Which hyperparameter file and per-robot defaults a run resolves to."""
+
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from milligym.training.args import parse_args  # noqa: E402
+from milligym.training.config import load_hyperparams, resolve  # noqa: E402
+
+
+def test_v1_runs_take_the_v1_file_and_their_robots_defaults():
+    biped = load_hyperparams("ppo", "MilliGait-v1", "biped")
+    quad = load_hyperparams("ppo", "MilliGait-v1", "quadruped")
+    assert biped["file"] == quad["file"] == "ppo_v1.json"
+    assert biped["warm_start"]["teacher"] == "planner" and biped["kwargs"]["ent_coef"] == 0.0
+    assert quad["kwargs"]["ent_coef"] == 0.01 and quad["kwargs"]["n_steps"] == 128
+    assert "robots" not in quad
+    v0 = load_hyperparams("ppo", "MilliGait-v0", "quadruped")
+    assert v0["file"] == "ppo.json" and v0.get("warm_start") is None
+
+
+def test_resolved_v1_run_records_palette_randomisation_robot_and_warm_start():
+    config = resolve(parse_args(["--robot", "hexapod", "--warm-start-episodes", "8"]))
+    assert config["env_id"] == "MilliGait-v1" and config["action_palette"] == "gaits"
+    assert config["env_kwargs"] == {"randomize": True, "robot": "hexapod"}
+    assert config["warm_start"] == {"teacher": "planner", "episodes": 8, "epochs": 50}
+    assert config["hyperparams"]["ent_coef"] == 0.01
+    assert resolve(parse_args(["--warm-start", "none"]))["warm_start"] is None
