@@ -184,6 +184,32 @@ def test_v1_warm_started_run_clones_acts_on_the_palette_and_resumes(tmp_path):
 
     steps = np.load(run / "eval" / "evaluations.npz")["timesteps"]
     assert steps[0] == 0 and list(steps[1:]) == [128, 256]  # the clone itself is evaluated
+    # the learned-vs-hand-coded benchmark plays it beside the tuned switchers
+    out = tmp_path / "bench.json"
+    bench = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "benchmarks" / "learned_vs_handcoded.py"),
+            "--runs",
+            str(run),
+            "--episodes",
+            "3",
+            "--modes",
+            "tracked",
+            "--shifted",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=tmp_path,
+    )
+    assert bench.returncode == 0, bench.stderr[-2000:]
+    entries = json.loads(out.read_text())["entries"]
+    assert [e["entry"] for e in entries] == ["biped/tracked/nominal", "biped/tracked/randomized"]
+    assert set(entries[0]["policies"]) == {"reactive", "planner", str(run)}
+    assert entries[0]["policies"][str(run)]["return"]["n"] == 3
     # a resume continues without a second warm start, and may not change it
     proc = _train(tmp_path, "--resume", str(run), "--total-timesteps", "512")
     assert proc.returncode == 0, proc.stderr[-2000:]
