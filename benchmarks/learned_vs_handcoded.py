@@ -70,9 +70,17 @@ SHIFTED_COURSES = {
 HAND_CODED = ("reactive", "planner")
 
 
+def run_config(run: Path) -> dict:
+    return json.loads((Path(run) / "config.json").read_text())
+
+
 def run_robot(run: Path) -> str:
-    config = json.loads((Path(run) / "config.json").read_text())
-    return config.get("env_kwargs", {}).get("robot", "biped")
+    return run_config(run).get("env_kwargs", {}).get("robot", "biped")
+
+
+def run_sensing(run: Path) -> str:
+    """The sensing mode a run was trained with (its observation differs per mode)."""
+    return run_config(run).get("env_kwargs", {}).get("obs_mode", "tracked")
 
 
 def policy_row(episodes, reference) -> dict:
@@ -102,16 +110,19 @@ def evaluate(runs, episodes: int, seed_base: int, modes, shifted: bool, progress
                 name = f"{robot}/{mode}/{'randomized' if randomize else 'nominal'}"
                 started = time.perf_counter()
                 played = {p: play(make_policy(p, config), kwargs, seeds) for p in HAND_CODED}
-                for run in robot_runs:
+                # a run plays the sensing it was trained with (other modes observe other
+                # quantities)
+                mode_runs = [r for r in robot_runs if run_sensing(r) == mode]
+                for run in mode_runs:
                     played[str(run)] = play(make_policy(str(run), config), kwargs, seeds)
                 rows = {p: policy_row(e, played["reactive"]) for p, e in played.items()}
-                means = [rows[str(r)]["return"]["mean"] for r in robot_runs]
+                means = [rows[str(r)]["return"]["mean"] for r in mode_runs]
                 entry = {
                     "entry": name,
                     "episodes": episodes,
                     "shifted": shifted,
                     "policies": rows,
-                    "learned_mean_over_seeds": float(np.mean(means)),
+                    "learned_mean_over_seeds": float(np.mean(means)) if means else None,
                     "learned_sd_over_seeds": float(np.std(means, ddof=1))
                     if len(means) > 1
                     else 0.0,
@@ -121,7 +132,7 @@ def evaluate(runs, episodes: int, seed_base: int, modes, shifted: bool, progress
                 progress(
                     f"{name}: reactive {rows['reactive']['return']['mean']:.1f}, planner "
                     f"{rows['planner']['return']['mean']:.1f}, learned "
-                    + ", ".join(f"{m:.1f}" for m in means)
+                    + (", ".join(f"{m:.1f}" for m in means) or "none trained for this sensing")
                     + f" ({entry['seconds']:.0f} s)"
                 )
     return out
@@ -147,10 +158,12 @@ def markdown(entries: list) -> str:
                 f"[{r['ci_low']:.1f}, {r['ci_high']:.1f}] | {100 * row['success']:.0f} % "
                 f"| {row['energy_per_mm_mj']:.3f} | {diff_text} |"
             )
-        lines.append(
-            f"| {e['entry']} | **learned, mean (sd) over seeds** | "
-            f"**{e['learned_mean_over_seeds']:.1f} ({e['learned_sd_over_seeds']:.1f})** | | | |"
-        )
+        if e["learned_mean_over_seeds"] is not None:
+            lines.append(
+                f"| {e['entry']} | **learned, mean (sd) over seeds** | "
+                f"**{e['learned_mean_over_seeds']:.1f} ({e['learned_sd_over_seeds']:.1f})** "
+                "| | | |"
+            )
     return "\n".join(lines)
 
 
