@@ -48,24 +48,18 @@ SHIFTED_COURSES = {
         patches=(1, 1),
         patch_length_m=(0.01, 0.03),
     ),
-    "quadruped": replace(
-        ROBOT_TASKS["quadruped"].course,
-        barriers=(2, 4),
-        barrier_height_m=(0.5e-3, 0.9e-3),
-        rough_stretches=(1, 2),
-        rough_length_m=(0.03, 0.08),
-        patches=(1, 2),
-        patch_length_m=(0.02, 0.06),
-    ),
-    "hexapod": replace(
-        ROBOT_TASKS["hexapod"].course,
-        barriers=(2, 4),
-        barrier_height_m=(0.5e-3, 0.9e-3),
-        rough_stretches=(1, 2),
-        rough_length_m=(0.03, 0.08),
-        patches=(1, 2),
-        patch_length_m=(0.02, 0.06),
-    ),
+    **{
+        robot: replace(
+            ROBOT_TASKS[robot].course,
+            barriers=(2, 4),
+            barrier_height_m=(0.5e-3, 0.9e-3),
+            rough_stretches=(1, 2),
+            rough_length_m=(0.03, 0.08),
+            patches=(1, 2),
+            patch_length_m=(0.02, 0.06),
+        )
+        for robot in ("quadruped", "hexapod")
+    },
 }
 HAND_CODED = ("reactive", "planner")
 
