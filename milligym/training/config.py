@@ -17,6 +17,7 @@ from milligym import seeds
 from milligym._cli import parse_key_values
 from milligym._version import __version__
 from milligym.training.args import Args
+from milligym.training.imitation import TEACHERS
 
 HYPERPARAM_DIR = Path(__file__).with_name("hyperparams")
 #: options that define a run (Args field -> configuration key); a resume must not change
@@ -39,8 +40,8 @@ RESUME_FIXED = {
     "warm_start_episodes": "warm_start",
     "warm_start_epochs": "warm_start",
 }
-#: warm-start choices of ``--warm-start`` (``none``: train from scratch)
-WARM_STARTS = ("reactive", "planner", "none")
+#: warm-start choices of ``--warm-start``: a teacher, or ``none`` (train from scratch)
+WARM_STARTS = (*TEACHERS, "none")
 
 
 def task_version(env_id: str) -> str | None:
@@ -157,9 +158,9 @@ def resolve(args: Args) -> dict:
             f"--n-envs must be below {seeds.DEMONSTRATION_OFFSET}, got {options['n_envs']}"
         )
     if options["warm_start"] is not None:
-        if options["warm_start"]["teacher"] not in WARM_STARTS[:-1]:
+        if options["warm_start"]["teacher"] not in TEACHERS:
             raise ValueError(
-                f"warm-start teacher must be one of {', '.join(WARM_STARTS[:-1])}, got "
+                f"warm-start teacher must be one of {', '.join(TEACHERS)}, got "
                 f"{options['warm_start']['teacher']!r}"
             )
         if task_version(args.env_id) != "v1" or hp.get("action_palette") is None:
