@@ -235,8 +235,8 @@ def _phase_index(tb, gr, i, mode, slip, seg):
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _boundary_y(gr, ix, i, seg, ahead):
     """y of the boundary ahead of (or behind) segment ``seg``, with the pass-over
-    hysteresis: I_HYST = +1 after passing forward over start[seg], -1 after passing
-    backward over start[seg + 1]."""
+    hysteresis: I_HYST = +1 after passing forward over start[seg] (or leaving the face
+    there), -1 after passing backward over start[seg + 1] (or leaving the face there)."""
     if ahead:
         yb = gr.profile[i, G_START, seg + 1]
         return yb + BOUNDARY_HYSTERESIS_M if ix[i, I_HYST] == -1 else yb
@@ -977,12 +977,16 @@ def _cross_boundary(tb, gr, x, ix, i, n, ahead, stats):
     mode = ix[i, I_MODE]
     # snap the foot onto the boundary
     x[i, X_Y] = yb + _dot_q(tb, M_EY, x, i, n, X_Q)
+    # a face is where the segment ends, without the pass-over hysteresis (a foot that
+    # left the face must move past it by the hysteresis before it hits it again)
+    y_face = gr.profile[i, G_START, seg + 1] if ahead else gr.profile[i, G_START, seg]
     if mode == FLIGHT:
         foot_z = x[i, X_Z] - _dot_q(tb, M_EZ, x, i, n, X_Q)
         if foot_z > h_next:
             ix[i, I_SEG] = nxt
             ix[i, I_HYST] = 1 if ahead else -1
             return
+        x[i, X_Y] = y_face + _dot_q(tb, M_EY, x, i, n, X_Q)
         # face impact: horizontal impulse on a frictionless vertical face
         vfy, vfz = _foot_velocity(tb, x, i, n)
         cor = tb.surfaces[i, SF_COR, gr.layout[i, GL_SURF + nxt]]
@@ -1000,7 +1004,7 @@ def _cross_boundary(tb, gr, x, ix, i, n, ahead, stats):
             # the rebound cascade against the face has ended: the foot stays on the face
             ix[i, I_MODE] = WALL
             ix[i, I_WALL] = 1 if ahead else -1
-            x[i, X_YF] = yb
+            x[i, X_YF] = y_face
             x[i, X_VY] = _dot_q(tb, M_EY, x, i, n, X_QD)  # foot y velocity exactly 0
         return
     # slipping foot
@@ -1017,6 +1021,7 @@ def _cross_boundary(tb, gr, x, ix, i, n, ahead, stats):
             _stop_foot_tangentially(tb, gr, x, ix, i, n, stats)
             _enter_stick(tb, gr, x, ix, i, n)
         return
+    x[i, X_Y] = y_face + _dot_q(tb, M_EY, x, i, n, X_Q)
     _stop_foot_tangentially(tb, gr, x, ix, i, n, stats)
     stats[i, S_FACE_HITS] += 1.0
     _enter_stick(tb, gr, x, ix, i, n)
@@ -1077,8 +1082,7 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
             if event == EV_RELEASE or _goes_negative(
                 -side * fy0, -side * fy1, -side * fy2, sy0, sy1, sy2
             ):
-                ix[i, I_MODE] = FLIGHT
-                ix[i, I_WALL] = 0
+                _leave_face(ix, i, side)
                 return OK
             return OK
         seg = ix[i, I_SEG]
@@ -1153,8 +1157,7 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
         fs2 = big_m * (abs(wzy) * sy2 + wzz * sz2)
         flight_ok = not _goes_negative(fl0, fl1, fl2, fs0, fs1, fs2)
         if tensile and flight_ok:
-            ix[i, I_MODE] = FLIGHT
-            ix[i, I_WALL] = 0
+            _leave_face(ix, i, wall)
             stats[i, S_LIFTOFFS] += 1.0
             return OK
         if tensile and wall != 0:
@@ -1188,12 +1191,27 @@ def _resolve_contact(tb, gr, x, ix, i, n, d, vcmd, w, buf, buf2, buf3, stats, ev
                     return OK
         if flight_ok:
             # no slip can start (it would need tension): the foot leaves the ground
-            ix[i, I_MODE] = FLIGHT
-            ix[i, I_WALL] = 0
+            _leave_face(ix, i, wall)
             stats[i, S_LIFTOFFS] += 1.0
             return OK
         return ERR_CONSISTENCY
     return ERR_CONSISTENCY
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _leave_face(ix, i, wall):
+    """The foot flies off (``wall``: the face it touched, +1 ahead, -1 behind, 0 none).
+
+    A face it leaves gets the pass-over hysteresis: the foot must move
+    ``BOUNDARY_HYSTERESIS_M`` into it before it hits it again. At a release the face
+    force, the foot's normal speed and its free acceleration into the face are all zero,
+    so the flight's boundary function starts at a double root that round-off can put on
+    either side; without the hysteresis the foot re-hit the face at the same instant
+    (then every picosecond) until the event cap stopped the run."""
+    ix[i, I_MODE] = FLIGHT
+    if wall != 0:
+        ix[i, I_HYST] = -wall
+    ix[i, I_WALL] = 0
 
 
 # ----------------------------------------------------------------------------- stats

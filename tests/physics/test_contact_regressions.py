@@ -165,3 +165,27 @@ def test_foot_reaching_the_top_of_a_face_keeps_rising():
     e1 = sim.mechanical_energy_j()[0]
     assert stats[K.S_FACE_HITS] > 0
     assert abs((work - damp - loss) - (e1 - e0)) <= 1e-9 * (abs(work) + damp + loss)
+
+
+def test_foot_leaving_a_face_does_not_hit_it_again_at_once():
+    """Env case (v0 vector env, seeds 0-15, a constant 296 Hz / 60 V, lane 12 at step 39):
+    the flying foot held plastically by a barrier's face was released (face force
+    turning tensile) at an instant where its normal speed and free acceleration were zero,
+    and the flight's boundary function, a double root at that instant, was negative by
+    round-off: the foot hit the face again at the same instant, then every picosecond,
+    until the event cap (20,000 in a half period) raised SimulationError. A foot leaving a
+    face now gets the pass-over hysteresis (docs/model.md Sec. 7.5)."""
+    from milligym.envs.vector import MilliGaitVectorEnv
+
+    env = MilliGaitVectorEnv(num_envs=16)
+    env.reset(seed=list(range(16)))
+    sim = env.task.sim
+    action = np.tile([0.9, -0.4], (16, 1))
+    face_hits = 0.0
+    for _ in range(45):
+        env.step(action)
+        face_hits += sim.stats[12, K.S_FACE_HITS]
+    assert face_hits > 0  # the case still reaches the face it chattered on
+    assert np.all(sim.status == K.OK)
+    assert sim.stats[12, K.S_MAX_EVENTS_HALF] < 1000
+    env.close()
