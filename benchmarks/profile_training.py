@@ -24,14 +24,12 @@ import numpy as np
 
 
 def profile(env_id: str, robot: str, n_envs: int, threads: int, steps: int, hp: list[str]):
-    import torch
-
     from milligym.training.args import parse_args
     from milligym.training.config import resolve
     from milligym.training.run import Plan, build
 
-    torch.set_num_threads(threads)
     argv = ["--env-id", env_id, "--robot", robot, "--n-envs", str(n_envs), "--warm-start", "none"]
+    argv += ["--torch-threads", str(threads)]
     if hp:
         argv += ["--hp", *hp]
     args = parse_args(argv)

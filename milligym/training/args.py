@@ -46,6 +46,9 @@ class Args:
     """seed of the model and of the training lanes"""
     device: str = "cpu"
     """torch device: cpu, cuda, cuda:1, auto"""
+    torch_threads: int | None = None
+    """torch's CPU threads (torch.set_num_threads; default: the config file's, else torch's
+    own); on a small machine one thread leaves the cores to the simulator's lanes"""
     output_dir: str = "runs"
     """folder under which the run folder is created"""
     run_name: str | None = None

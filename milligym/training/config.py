@@ -29,6 +29,7 @@ RESUME_FIXED = {
     "n_envs": "n_envs",
     "seed": "seed",
     "device": "device",
+    "torch_threads": "torch_threads",
     "normalize": "normalize",
     "eval_freq": "eval_freq",
     "eval_episodes": "eval_episodes",
@@ -130,7 +131,7 @@ def resolve(args: Args) -> dict:
     """The full configuration of a new run (every option checked)."""
     if args.device not in ("cpu", "auto") and not args.device.startswith("cuda"):
         raise ValueError(f"--device must be cpu, auto or cuda[:N], got {args.device!r}")
-    for name in ("n_envs", "total_timesteps", "eval_freq"):
+    for name in ("n_envs", "total_timesteps", "eval_freq", "torch_threads"):
         value = getattr(args, name)
         if value is not None and value < 1:
             raise ValueError(f"--{name.replace('_', '-')} must be a positive integer, got {value}")
@@ -234,6 +235,7 @@ def run_options(args: Args, hp: dict) -> dict:
         "n_envs": args.n_envs or hp["n_envs"],
         "seed": args.seed,
         "device": args.device,
+        "torch_threads": args.torch_threads or hp.get("torch_threads"),
         "normalize": hp["normalize"] if args.normalize is None else args.normalize,
         "eval_freq": args.eval_freq or hp["eval_freq"],
         "eval_episodes": args.eval_episodes,

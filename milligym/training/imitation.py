@@ -189,6 +189,9 @@ def warm_start(model, norm, config: dict, task_config: Any, env_kwargs: dict) ->
     ]
     demos = collect(spec["teacher"], task_config, env_kwargs, palette, episode_seeds)
     collected = time.perf_counter()
+    from milligym.training import torch_threads
+
+    torch_threads.apply(config.get("torch_threads"))  # the teacher's kernel may reset them
     if norm is not None:
         prime_normalization(norm, demos, float(model.gamma))
     fit = clone(model, norm, demos, epochs=int(spec["epochs"]), seed=int(config["seed"]))

@@ -160,15 +160,23 @@ def build(plan: Plan):
     raise ``ValueError`` here, before the run folder exists."""
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
+    from milligym.training import torch_threads
+
     config = plan.config
+    threads = config.get("torch_threads")
+    torch_threads.apply(threads)
     cls = algo_class(config["algo"])
     venv = VecMonitor(make_env(config))
     eval_env = VecMonitor(make_env(config, evaluation=True))
+    if threads is not None:
+        venv = torch_threads.HoldTorchThreads(venv, threads)
+        eval_env = torch_threads.HoldTorchThreads(eval_env, threads)
     discrete = None
     if is_milligait(config["env_id"]):
         from milligym.training import grid as action_sets
+        from milligym.training.callbacks import adapter_of
 
-        task_cfg = venv.venv.task.config
+        task_cfg = adapter_of(venv).task.config
         discrete = action_sets.discrete_actions(config, task_cfg)
         if discrete is not None:
             venv = action_sets.wrap(venv, *discrete)
@@ -261,6 +269,7 @@ def _prepare_folder(plan: Plan) -> None:
 # --------------------------------------------------------------------------- training
 def train(args: Args) -> Path:
     """Train and return the run folder (see module docstring)."""
+    from milligym.training import torch_threads
     from milligym.training.callbacks import RunClock, Training, restore_model_state
 
     session_started = time.perf_counter()
@@ -329,6 +338,7 @@ def train(args: Args) -> Path:
         # training steps over the time of learn() (the session's wall time also holds the
         # start: building the envs and model, a warm start)
         "steps_per_second": (model.num_timesteps - start_steps) / max(learn_s, 1e-9),
+        "torch_threads": torch_threads.current(),
         "best_eval_return": history.best_mean,
         "best_eval_step": history.best_step,
         "last_eval_return": float(np.mean(history.results[-1])) if history.results else None,
