@@ -14,6 +14,12 @@ energy per metre (all episodes' charging energy over all their distance, mJ/mm) 
 paired difference to ``reactive`` with its 95 % interval (the same episodes, so the
 difference's interval is much narrower than the two returns' intervals).
 
+``--best-fixed-seeds K`` (default 64) adds the strongest constant drive: searched over
+the whole drive grid and the robot's gait-map drives (``agents.scores.best_fixed_drive``)
+on K of the baselines' *tuning* seeds (2^39 ..., never an evaluation seed), then played on
+the same held-out episodes as the others (``0`` leaves it out). It does not depend on the
+sensing, so it is searched once per robot and randomisation.
+
 ``--shifted`` draws the courses from :data:`SHIFTED_COURSES` instead of the robot's own
 ``RandomCourseSpec``: more, higher barriers, longer rough stretches and patches - courses
 no policy was trained or tuned on. Writes ``--out`` (JSON) and prints a Markdown table.
@@ -88,13 +94,38 @@ def policy_row(episodes, reference) -> dict:
     return row
 
 
-def evaluate(runs, episodes: int, seed_base: int, modes, shifted: bool, progress=print) -> list:
+def tuned_constant_drive(kwargs: dict, seeds, tuning_seeds: int) -> tuple[str, object] | None:
+    """(label, episodes on ``seeds``) of the best constant drive found on ``tuning_seeds``
+    of the baselines' tuning seeds (``None`` for 0)."""
+    if tuning_seeds <= 0:
+        return None
+    from milligym import seeds as seed_ranges
+    from milligym.agents.play import play_constant
+    from milligym.agents.scores import best_fixed_drive
+
+    dynamics = {k: v for k, v in kwargs.items() if k not in ("obs_mode", "sensor_noise")}
+    tuning = range(seed_ranges.TUNING_SEED_BASE, seed_ranges.TUNING_SEED_BASE + tuning_seeds)
+    drive, _, _ = best_fixed_drive(dynamics, tuning)
+    episodes = play_constant(np.asarray([drive]), dynamics, seeds)[tuple(map(float, drive))]
+    return f"best fixed ({drive[0]:.1f} Hz / {drive[1]:.0f} V)", episodes
+
+
+def evaluate(
+    runs,
+    episodes: int,
+    seed_base: int,
+    modes,
+    shifted: bool,
+    best_fixed_seeds: int = 0,
+    progress=print,
+) -> list:
     by_robot: dict[str, list[Path]] = {}
     for run in runs:
         by_robot.setdefault(run_robot(run), []).append(Path(run))
     seeds = range(seed_base, seed_base + episodes)
     out = []
     for robot, robot_runs in by_robot.items():
+        constant: dict[bool, tuple | None] = {}
         for mode in modes:
             for randomize in (False, True):
                 kwargs = {"version": "v1", "robot": robot, "obs_mode": mode, "randomize": randomize}
@@ -104,6 +135,11 @@ def evaluate(runs, episodes: int, seed_base: int, modes, shifted: bool, progress
                 name = f"{robot}/{mode}/{'randomized' if randomize else 'nominal'}"
                 started = time.perf_counter()
                 played = {p: play(make_policy(p, config), kwargs, seeds) for p in HAND_CODED}
+                if randomize not in constant:
+                    constant[randomize] = tuned_constant_drive(kwargs, seeds, best_fixed_seeds)
+                if constant[randomize] is not None:
+                    label, fixed_episodes = constant[randomize]
+                    played[label] = fixed_episodes
                 # a run plays the sensing it was trained with (other modes observe other
                 # quantities)
                 mode_runs = [r for r in robot_runs if run_sensing(r) == mode]
@@ -140,7 +176,7 @@ def markdown(entries: list) -> str:
     for e in entries:
         for name, row in e["policies"].items():
             r = row["return"]
-            label = name if name in HAND_CODED else Path(name).name
+            label = name if name in HAND_CODED or name.startswith("best fixed") else Path(name).name
             diff = row.get("minus_reactive")
             diff_text = (
                 "-"
@@ -168,6 +204,12 @@ def main(argv=None) -> int:
     parser.add_argument("--seed-base", type=int, default=1_000_000)
     parser.add_argument("--modes", nargs="+", default=["tracked", "onboard"])
     parser.add_argument("--shifted", action="store_true", help="courses of SHIFTED_COURSES")
+    parser.add_argument(
+        "--best-fixed-seeds",
+        type=int,
+        default=64,
+        help="tuning seeds the best constant drive is searched on (0: leave it out)",
+    )
     parser.add_argument("--out", type=Path, default=None, help="JSON file to write")
     args = parser.parse_args(argv)
     from milligym import seeds as seed_ranges
@@ -179,7 +221,11 @@ def main(argv=None) -> int:
                 raise ValueError(f"--runs {run}: not a train.py run folder (no config.json)")
     except ValueError as error:
         parser.error(str(error))
-    entries = evaluate(args.runs, args.episodes, args.seed_base, args.modes, args.shifted)
+    if args.best_fixed_seeds < 0:
+        parser.error(f"--best-fixed-seeds must be 0 or positive, got {args.best_fixed_seeds}")
+    entries = evaluate(
+        args.runs, args.episodes, args.seed_base, args.modes, args.shifted, args.best_fixed_seeds
+    )
     text = markdown(entries)
     print(text)
     if args.out is not None:

@@ -5,7 +5,9 @@ numba's ``omp`` threading layer and the CPU build of torch share one OpenMP runt
 numba's (measured: ``torch.set_num_threads(1)``, one ``MilliGait-v1`` vector step,
 ``torch.get_num_threads()`` is 2 again). A run that asks for ``n`` torch threads therefore
 re-applies them after every vector-env step (:class:`HoldTorchThreads`) and after the
-warm start's demonstrations (:func:`apply`); the call costs about a microsecond.
+warm start's demonstrations (:func:`apply`). Cost (measured, this 2-core machine): 0.5 us
+when the count already holds, about 2 us per ``torch.set_num_threads`` when it does not -
+nothing next to a vector step (about 10 ms for 16 lanes).
 """
 
 from __future__ import annotations

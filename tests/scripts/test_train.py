@@ -197,6 +197,8 @@ def test_v1_warm_started_run_clones_acts_on_the_palette_and_resumes(tmp_path):
             "--modes",
             "tracked",
             "--shifted",
+            "--best-fixed-seeds",
+            "1",
             "--out",
             str(out),
         ],
@@ -208,8 +210,11 @@ def test_v1_warm_started_run_clones_acts_on_the_palette_and_resumes(tmp_path):
     assert bench.returncode == 0, bench.stderr[-2000:]
     entries = json.loads(out.read_text())["entries"]
     assert [e["entry"] for e in entries] == ["biped/tracked/nominal", "biped/tracked/randomized"]
-    assert set(entries[0]["policies"]) == {"reactive", "planner", str(run)}
+    names = set(entries[0]["policies"])
+    fixed = [n for n in names if n.startswith("best fixed (")]
+    assert len(fixed) == 1 and names == {"reactive", "planner", str(run), *fixed}
     assert entries[0]["policies"][str(run)]["return"]["n"] == 3
+    assert entries[0]["policies"][fixed[0]]["return"]["n"] == 3  # played on the same episodes
     # a resume continues without a second warm start, and may not change it
     proc = _train(tmp_path, "--resume", str(run), "--total-timesteps", "512")
     assert proc.returncode == 0, proc.stderr[-2000:]
