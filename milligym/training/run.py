@@ -164,11 +164,10 @@ def build(plan: Plan):
 
     config = plan.config
     threads = config.get("torch_threads")
-    torch_threads.apply(threads)
     cls = algo_class(config["algo"])
     venv = VecMonitor(make_env(config))
     eval_env = VecMonitor(make_env(config, evaluation=True))
-    if threads is not None:
+    if threads is not None:  # the wrappers set the threads now and after every step
         venv = torch_threads.HoldTorchThreads(venv, threads)
         eval_env = torch_threads.HoldTorchThreads(eval_env, threads)
     discrete = None
