@@ -48,7 +48,8 @@ class Args:
     """torch device: cpu, cuda, cuda:1, auto"""
     torch_threads: int | None = None
     """torch's CPU threads (torch.set_num_threads, held for the whole run; default: the
-    config file's, else torch's own - measured here, 1 or 2 threads differ by 5 %)"""
+    config file's, else torch's own - measured here, 1 or 2 threads differ by about five
+    per cent)"""
     output_dir: str = "runs"
     """folder under which the run folder is created"""
     run_name: str | None = None
