@@ -2708,27 +2708,25 @@ def _sg_impact_rows(tb, r, nq, nc, q, qd, exact, mu_eff, im, tgt, v0y, v0z, wm, 
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _sg_impact(tb, r, code, imask, q, qd, exact, ground, ws, wm, wi, stats, i):
-    """Multi-contact impact (docs/model_sagittal.md Sec. 4). Contacts in ``imask`` touch
-    down: restitution alpha on their normal velocity (plastic below v_stick), tangential
-    velocity stopped if the impulse stays in the impact cone, else sliding on the cone
-    opposing the pre-impact tangential velocity. Sticking contacts of ``code`` keep zero
-    velocity, slipping ones zero normal velocity with friction on the cone. Impulses
-    solve the Delassus system (G M^-1 H^T) Pi = v_target - G Q'. Complementarity for the
-    active contacts: each either takes a compressive impulse and keeps zero normal
-    velocity, or takes none and separates (normal velocity >= 0); the subsets of
-    separating contacts are tried by increasing size. Returns the configuration after.
-    """
-    nq = tb.si[r, SI_NQ]
-    nc = tb.si[r, SI_C]
-    cor = tb.sf[r, SS_COR]
-    mu_imp = tb.sf[r, SS_MUIMP]
-    mu_st = tb.sf[r, SS_MU]
-    mu_eff = mu_imp if not math.isinf(mu_imp) else (mu_st if not math.isinf(mu_st) else 0.0)
+def _sg_impact_search(
+    tb, r, nq, nc, q, qd, exact, mu_eff, mu_imp, imask, strict, vscale, ke0, ws, wm, wi
+):
+    """Complementary impact solution for the base modes ``wi[WI_KIND]``: subsets of the
+    candidate contacts (those with a base mode that are not touching down; with
+    ``strict`` the touching ones too) are made free (mode 5), by increasing size, until the
+    impulses compress (within 1e-9 of their scale), sticking rows stay in the impact cone
+    (else they slide), free contacts do not approach the ground (touching free ones: not
+    slower than their restitution target) and the kinetic energy does not grow above
+    ``ke0`` (J). An active contact's pull that would change its own normal velocity by
+    less than v_stick is accepted. ``strict`` (the frictionless fallback) accepts no pull,
+    on touching contacts either, and skips the energy test (its solution cannot gain).
+    Leaves the modes in ``wi[WI_MISC]`` and the impulses in ``ws[SW_T1]``; returns the
+    row count, -1 if no subset is complementary."""
+    im = wi[WI_MISC]
+    base = wi[WI_KIND]
+    g_rows = wm[WM_G]
     v_stick = tb.sf[r, SS_VSTICK]
-    h_rows = wm[WM_H]
-    im = wi[WI_MISC]  # per contact: 0 none, 1 stick, 2 slide+, 3 slide-, 4 frictionless, 5 free
-    base = wi[WI_KIND]  # impact mode before the cone iteration
+    cand = wi[WI_CON]
     tgt = ws[SW_T4]
     v0y = ws[SW_EVV]
     v0z = ws[SW_EVP]
@@ -2736,55 +2734,26 @@ def _sg_impact(tb, r, code, imask, q, qd, exact, ground, ws, wm, wi, stats, i):
     gz = ws[SW_T3]
     pi_row = ws[SW_T1]
     qd_try = ws[SW_QDS]
-    # snap the body so that the first touching contact is exactly on the ground
+    n_cand = 0
     for c in range(nc):
-        if (imask >> c) & 1:
-            _, pz, _, _, _, _ = _sg_point(tb, r, c, q, qd, exact, gy, gz)
-            q[1] -= pz - ground
-            # the snap (round-off: < 1e-9 of the body height) moves the CoM; its potential
-            # energy goes to the impact loss so that the energy balance stays closed
-            stats[i, S_IMPACT_LOSS] += tb.sf[r, SS_M] * tb.sf[r, SS_G] * (pz - ground)
-            break
-    ke0 = _sg_kinetic(tb, r, qd)
-    n_active = 0
-    active_list = wi[WI_CON]
-    vscale = 1e-300
-    for c in range(nc):
-        m = _sg_cmode(code, c)
-        _, _, vy, vz, _, _ = _sg_point(tb, r, c, q, qd, exact, gy, gz)
-        v0y[c] = vy
-        v0z[c] = vz
-        vscale = max(vscale, abs(vz))
-        base[c] = 0
-        tgt[c] = 0.0
-        if (imask >> c) & 1:
-            plastic = vz >= 0.0 or cor * abs(vz) < v_stick
-            tgt[c] = 0.0 if plastic else -cor * vz
-            base[c] = 4 if mu_imp == 0.0 else 1
-            stats[i, S_IMPACTS] += 1.0
-            k = tb.cgi[r, c, 0]
-            if k >= 0:
-                stats[i, S_MOD_IMPACTS + k] += 1.0
-        elif m != CM_OFF:
-            base[c] = 1 if m == CM_STICK else (2 if m == CM_SLIP_P else 3)
-            active_list[n_active] = c
-            n_active += 1
-    n_sub = 1 << n_active
-    found = False
-    nrow = 0
-    for size in range(n_active + 1):
+        if base[c] != 0 and (strict or not (imask >> c) & 1):
+            cand[n_cand] = c
+            n_cand += 1
+    n_sub = 1 << n_cand
+    for size in range(n_cand + 1):
         for sub in range(n_sub):
             pop = 0
-            for k in range(n_active):
+            for k in range(n_cand):
                 pop += (sub >> k) & 1
             if pop != size:
                 continue
             for c in range(nc):
                 im[c] = base[c]
-            for k in range(n_active):
+            for k in range(n_cand):
                 if (sub >> k) & 1:
-                    im[active_list[k]] = 5
+                    im[cand[k]] = 5
             ok = True
+            nrow = 0
             for _ in range(10):
                 nrow = _sg_impact_rows(
                     tb, r, nq, nc, q, qd, exact, mu_eff, im, tgt, v0y, v0z, wm, wi, pi_row
@@ -2815,12 +2784,22 @@ def _sg_impact(tb, r, code, imask, q, qd, exact, ground, ws, wm, wi, stats, i):
                         py = 0.0
                         pz = pi_row[a]
                         a += 1
-                    if pz < -ptol and not touching:
-                        ok = False  # this active contact would pull: another subset
-                        break
+                    if pz < -ptol and (strict or not touching):
+                        # an active contact whose pull would change its own normal
+                        # velocity by less than v_stick stays (the rule that makes a
+                        # rebound slower than v_stick plastic: it collapses the
+                        # nanosecond landing-and-lifting sequence of two coupled feet)
+                        w_zz = 0.0
+                        for j in range(nq):
+                            w_zz += g_rows[a - 1, j] * tb.sv[r, SV_MINV, j] * wm[WM_H, a - 1, j]
+                        if strict or -pz * w_zz > v_stick:
+                            ok = False  # this contact would pull: another subset
+                            break
                     if mi == 1 and not (
                         pz >= 0.0 and (math.isinf(mu_imp) or abs(py) <= mu_imp * pz)
                     ):
+                        if strict:
+                            continue  # a sticking contact of the configuration stays
                         if touching:
                             if v0y[c] != 0.0:
                                 sg = 1.0 if v0y[c] > 0.0 else -1.0
@@ -2839,40 +2818,119 @@ def _sg_impact(tb, r, code, imask, q, qd, exact, ground, ws, wm, wi, stats, i):
                     break
             if not ok:
                 continue
-            # separating contacts must not approach the ground after the impulse
+            # free contacts must not approach the ground faster than their target
             for j in range(nq):
                 qd_try[j] = qd[j]
             if nrow > 0:
-                _sg_apply_impulse(tb, r, nq, nrow, h_rows, pi_row, qd_try)
-            for k in range(n_active):
+                _sg_apply_impulse(tb, r, nq, nrow, wm[WM_H], pi_row, qd_try)
+            for k in range(n_cand):
                 if (sub >> k) & 1:
-                    _, _, _, vz, _, _ = _sg_point(tb, r, active_list[k], q, qd_try, exact, gy, gz)
-                    if vz < -1e-9 * vscale:
+                    c = cand[k]
+                    _, _, _, vz, _, _ = _sg_point(tb, r, c, q, qd_try, exact, gy, gz)
+                    if vz < tgt[c] - 1e-9 * vscale:
                         ok = False
+            # nor may the impact create kinetic energy (restitution and friction on coupled
+            # contacts can; the frictionless complementarity impact cannot)
+            if not strict and _sg_kinetic(tb, r, qd_try) > ke0 * (1.0 + 1e-9) + 1e-30:
+                ok = False
             if ok:
-                found = True
-                break
-        if found:
+                return nrow
+    return -1
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_impact(tb, r, code, imask, q, qd, exact, ground, ws, wm, wi, stats, i):
+    """Multi-contact impact (docs/model_sagittal.md Sec. 4). Contacts in ``imask`` touch
+    down: restitution alpha on their normal velocity (plastic below v_stick), tangential
+    velocity stopped if the impulse stays in the impact cone, else sliding on the cone
+    opposing the pre-impact tangential velocity. Sticking contacts of ``code`` keep zero
+    velocity, slipping ones zero normal velocity with friction on the cone. Impulses
+    solve the Delassus system (G M^-1 H^T) Pi = v_target - G Q'. Complementarity for the
+    active contacts: each either takes a compressive impulse and keeps zero normal
+    velocity, or takes none and separates (normal velocity >= 0); the subsets of
+    separating contacts are tried by increasing size. Where no subset is complementary, or
+    the solution would gain kinetic energy, the frictionless complementarity impact over
+    every touching and active contact (sticking ones keep their tangential row) is used
+    instead. Returns the configuration
+    after, -1 if not even that has a solution.
+    """
+    nq = tb.si[r, SI_NQ]
+    nc = tb.si[r, SI_C]
+    cor = tb.sf[r, SS_COR]
+    mu_imp = tb.sf[r, SS_MUIMP]
+    mu_st = tb.sf[r, SS_MU]
+    mu_eff = mu_imp if not math.isinf(mu_imp) else (mu_st if not math.isinf(mu_st) else 0.0)
+    v_stick = tb.sf[r, SS_VSTICK]
+    h_rows = wm[WM_H]
+    im = wi[WI_MISC]  # per contact: 0 none, 1 stick, 2 slide+, 3 slide-, 4 frictionless, 5 free
+    base = wi[WI_KIND]  # impact mode before the cone iteration
+    tgt = ws[SW_T4]
+    v0y = ws[SW_EVV]
+    v0z = ws[SW_EVP]
+    gy = ws[SW_T2]
+    gz = ws[SW_T3]
+    pi_row = ws[SW_T1]
+    # snap the body so that the first touching contact is exactly on the ground
+    for c in range(nc):
+        if (imask >> c) & 1:
+            _, pz, _, _, _, _ = _sg_point(tb, r, c, q, qd, exact, gy, gz)
+            q[1] -= pz - ground
+            # the snap (round-off: < 1e-9 of the body height) moves the CoM; its potential
+            # energy goes to the impact loss so that the energy balance stays closed
+            stats[i, S_IMPACT_LOSS] += tb.sf[r, SS_M] * tb.sf[r, SS_G] * (pz - ground)
             break
-    if not found:
-        # no complementary solution: frictionless impacts, every active contact kept
+    ke0 = _sg_kinetic(tb, r, qd)
+    vscale = 1e-300
+    for c in range(nc):
+        m = _sg_cmode(code, c)
+        _, _, vy, vz, _, _ = _sg_point(tb, r, c, q, qd, exact, gy, gz)
+        v0y[c] = vy
+        v0z[c] = vz
+        vscale = max(vscale, abs(vz))
+        base[c] = 0
+        tgt[c] = 0.0
+        if (imask >> c) & 1:
+            plastic = vz >= 0.0 or cor * abs(vz) < v_stick
+            tgt[c] = 0.0 if plastic else -cor * vz
+            base[c] = 4 if mu_imp == 0.0 else 1
+            stats[i, S_IMPACTS] += 1.0
+            k = tb.cgi[r, c, 0]
+            if k >= 0:
+                stats[i, S_MOD_IMPACTS + k] += 1.0
+        elif m != CM_OFF:
+            base[c] = 1 if m == CM_STICK else (2 if m == CM_SLIP_P else 3)
+    nrow = _sg_impact_search(
+        tb, r, nq, nc, q, qd, exact, mu_eff, mu_imp, imask, False, vscale, ke0, ws, wm, wi
+    )
+    if nrow < 0:
+        # no Newton-Coulomb solution (the sliding rows of coupled contacts admit none), or
+        # one that would create kinetic energy (restitution and friction on coupled
+        # contacts): the frictionless complementarity impact over every touching and
+        # active contact, which always has a solution (symmetric positive definite
+        # Delassus matrix) and cannot gain kinetic energy (docs/model_sagittal.md
+        # Sec. 4); counted
         stats[i, S_CONE_FAIL] += 1.0
         for c in range(nc):
-            im[c] = base[c]
-            if im[c] == 1 and (imask >> c) & 1:
-                im[c] = 4
-        nrow = _sg_impact_rows(
-            tb, r, nq, nc, q, qd, exact, mu_eff, im, tgt, v0y, v0z, wm, wi, pi_row
+            if (imask >> c) & 1 or base[c] != 0:
+                base[c] = 1 if base[c] == 1 and not (imask >> c) & 1 else 4
+        nrow = _sg_impact_search(
+            tb, r, nq, nc, q, qd, exact, 0.0, mu_imp, imask, True, vscale, ke0, ws, wm, wi
         )
-        if nrow > 0:
-            if not _sg_factor(tb, r, nq, nrow, wm, wi):
-                return -1
-            _sg_lu_solve(wm[WM_D], nrow, wi[WI_PIV], pi_row)
+        if nrow < 0:
+            # tolerances undecided even that: every contact kept, frictionless (a pull
+            # that gains energy is then counted in S_KE_GAIN)
+            for c in range(nc):
+                im[c] = base[c]
+            nrow = _sg_impact_rows(
+                tb, r, nq, nc, q, qd, exact, 0.0, im, tgt, v0y, v0z, wm, wi, pi_row
+            )
+            if nrow > 0:
+                if not _sg_factor(tb, r, nq, nrow, wm, wi):
+                    return -1
+                _sg_lu_solve(wm[WM_D], nrow, wi[WI_PIV], pi_row)
     for c in range(nc):
         if im[c] == 4 and (imask >> c) & 1 and mu_eff != 0.0:
             stats[i, S_CONE_FAIL] += 1.0
-    for j in range(nq):
-        qd_try[j] = qd[j]
     if nrow > 0:
         _sg_apply_impulse(tb, r, nq, nrow, h_rows, pi_row, qd)
     ke1 = _sg_kinetic(tb, r, qd)
@@ -2884,7 +2942,7 @@ def _sg_impact(tb, r, code, imask, q, qd, exact, ground, ws, wm, wi, stats, i):
         mi = im[c]
         touching = (imask >> c) & 1
         if touching:
-            if tgt[c] > 0.0:
+            if tgt[c] > 0.0 or mi == 5:  # bounced, or left free by the fallback
                 new = _sg_with(new, c, CM_OFF)
                 continue
             _, _, vy, vz, _, _ = _sg_point(tb, r, c, q, qd, exact, gy, gz)

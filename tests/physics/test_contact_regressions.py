@@ -5,6 +5,7 @@ import pytest
 
 from milligym.physics import BatchSimulator, LegMode, Robot, Surface, Terrain, get_robot
 from milligym.physics import kernels as K
+from milligym.physics.sagittal import split_symmetric
 from milligym.physics.tables import PHASE_STICK, slip_phase
 
 
@@ -189,3 +190,57 @@ def test_foot_leaving_a_face_does_not_hit_it_again_at_once():
     assert np.all(sim.status == K.OK)
     assert sim.stats[12, K.S_MAX_EVENTS_HALF] < 1000
     env.close()
+
+
+@pytest.mark.parametrize("cor, seed", [(0.0, 3), (0.125, 4)])
+def test_coupled_sliding_impacts_without_a_newton_coulomb_solution_do_not_gain_energy(cor, seed):
+    """Long-fuzz case: the calibrated hexapod's modules on low-friction ground (mu 0.05),
+    5 Hz / 100 V. A foot touching down beside two sliding feet had no complementary
+    Newton-Coulomb impulse; the old fallback kept the sliding rows, one of which then
+    pulled, so its friction pushed along the slip and the impact gained kinetic energy (4
+    and 1 such impacts in the first 0.5 s of the two cases). The fallback is now the frictionless
+    complementarity impact (docs/model_sagittal.md Sec. 4), which cannot gain energy."""
+    robot = (
+        get_robot("hexapod_modules")
+        .replace(surface=Surface(cor=cor, friction=0.05))
+        .with_spread(seed)
+    )
+    terrain = Terrain(height_m=(0.0,), surfaces=(robot.surface,))
+    sim = BatchSimulator([robot], terrain, parallel=False, diagnostics=True)
+    e0 = sim.mechanical_energy_j()[0]
+    stats = sim.advance(5.0, 100.0, 0.5)[0]
+    assert sim.status[0] == K.OK and not stats[K.S_TUMBLED]
+    assert stats[K.S_CONE_FAIL] > 0  # the case still reaches the fallback
+    assert stats[K.S_KE_GAIN] == 0
+    budget = stats[K.S_W_ACT] - stats[K.S_DAMP] - stats[K.S_IMPACT_LOSS] - stats[K.S_FRICTION_LOSS]
+    assert abs(budget - (sim.mechanical_energy_j()[0] - e0)) <= 1e-9 * abs(stats[K.S_W_ACT])
+
+
+def test_two_coupled_feet_landing_in_turn_do_not_chatter():
+    """Long-fuzz case: the biped split into two modules 7.8 mm apart, pitch locked, 10 %
+    module asymmetry, CoR 0.5, mu 0.6, 1 Hz / 46 V. Each foot's plastic landing lifted the
+    other (which would have pulled) at ~1e-7 m/s; it landed again 4 ns later and lifted the
+    first, the velocities shrinking to round-off and then not at all: 20,001 impacts in one
+    half period (event cap). An active contact whose pull would change its own normal
+    velocity by less than v_stick now stays, as a rebound slower than v_stick is plastic
+    (docs/model_sagittal.md Sec. 4)."""
+    robot = split_symmetric(
+        get_robot("biped"),
+        2,
+        positions_m=[-0.00390625, 0.00390625],
+        depth_m=0.001953125,
+        flanges=False,
+        pitch_locked=True,
+    )
+    robot = robot.replace(
+        surface=Surface(cor=0.5, friction=0.6), tumble_angle_deg=None, module_asymmetry_sd=0.1
+    ).with_spread(62)
+    terrain = Terrain(height_m=(0.0,), surfaces=(robot.surface,))
+    sim = BatchSimulator([robot], terrain, parallel=False, diagnostics=True)
+    e0 = sim.mechanical_energy_j()[0]
+    stats = sim.advance(1.0, 46.0, 0.125, check=False)[0]
+    assert sim.status[0] == K.OK, sim.error_message(0)
+    assert stats[K.S_IMPACTS] > 10  # the feet still land
+    assert stats[K.S_MAX_EVENTS_HALF] < 1000 and stats[K.S_KE_GAIN] == 0
+    budget = stats[K.S_W_ACT] - stats[K.S_DAMP] - stats[K.S_IMPACT_LOSS] - stats[K.S_FRICTION_LOSS]
+    assert abs(budget - (sim.mechanical_energy_j()[0] - e0)) <= 1e-9 * abs(stats[K.S_W_ACT])
