@@ -8,15 +8,13 @@ import json
 from pathlib import Path
 
 from milligym.backends import add_backend_arguments, backend_from_args
-from milligym.calibration.dataset import Dataset, builtin_dataset
+from milligym.calibration.dataset import Dataset, builtin_dataset, calibration_families
 from milligym.calibration.fit import fit
 from milligym.calibration.report import write_report
 
 
 def main(argv: list[str] | None = None) -> int:
-    from milligym.physics import families, module_families
-
-    all_families = {**families.FAMILIES, **module_families.MODULE_FAMILIES}
+    all_families = calibration_families()
 
     parser = argparse.ArgumentParser(
         prog="python -m milligym.calibrate", description="Fit a robot family to measured points."

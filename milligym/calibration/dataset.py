@@ -31,7 +31,10 @@ In JSON, an envelope's grid axes are lists or ``{"geom": [low, high, n]}`` /
 from __future__ import annotations
 
 import csv
+import functools
 import json
+import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -188,6 +191,38 @@ class Dataset:
                 add(pt)
         return pts
 
+    def fitted_sources(
+        self,
+        quantities: Sequence[str],
+        frequencies_hz: tuple[float, float],
+        voltages_v: Sequence[float] | None = None,
+    ) -> list[str]:
+        """Sources of the measurements, envelope cells and relation sides of any of
+        ``quantities`` at a frequency inside ``frequencies_hz`` (low, high; Hz) and a
+        voltage in ``voltages_v`` (V; ``None``: any): what a fit to this dataset targeted
+        there. Empty if nothing."""
+        low, high = frequencies_hz
+
+        def inside(quantity: str, f: float, v: float) -> bool:
+            return (
+                quantity in quantities
+                and low <= f <= high
+                and (voltages_v is None or any(math.isclose(v, u) for u in voltages_v))
+            )
+
+        found = [m.source or m.quantity for m in self.measurements if inside(m.quantity, *m.point)]
+        found += [
+            e.source or e.name
+            for e in self.envelopes
+            if any(inside(e.quantity, f, v) for f, v in e.points)
+        ]
+        found += [
+            r.source or r.name
+            for r in self.relations
+            if any(side[0] != "envelope" and inside(*side) for side in (r.lhs, r.rhs))
+        ]
+        return list(dict.fromkeys(found))
+
     def envelope(self, name: str) -> Envelope:
         return next(e for e in self.envelopes if e.name == name)
 
@@ -290,3 +325,19 @@ def builtin_dataset(name: str) -> Dataset:
         available = sorted(p.stem for p in DATA_DIR.glob("paper_*.json"))
         raise ValueError(f"unknown dataset {name!r}; shipped datasets: {', '.join(available)}")
     return Dataset.load(path)
+
+
+def calibration_families() -> dict[str, tuple[Any, ...]]:
+    """Every calibrated family: name -> (factory, parameters, dataset name). The preset of
+    the same name (``biped``, ``hexapod``, ``biped_modules``, ...) is the shipped fit."""
+    from milligym.physics import families, module_families
+
+    return {**families.FAMILIES, **module_families.MODULE_FAMILIES}
+
+
+@functools.cache
+def fitted_dataset(preset: str) -> Dataset | None:
+    """The dataset preset ``preset`` was calibrated to; ``None`` for a robot nothing was
+    fitted for (the paper's own ``table2`` and ``mems``, or any other name)."""
+    family = calibration_families().get(preset)
+    return None if family is None else builtin_dataset(family[2])

@@ -13,7 +13,8 @@ Design: every robot preset has a list of *sections* (functions ``(ctx, robot_nam
 Section``); a section returns :class:`Check` rows and figures. Sections are registered in
 :data:`VALIDATORS` by preset name and run only for presets that exist
 (``name in robot_names()``), so rows for future presets are added by registering sections
-for them. Nothing is fitted: every model number comes from the presets as they are.
+for them. Every model number comes from the presets as they are; rows of a calibrated
+preset that its calibration targeted are marked in-sample (:func:`.checks.fit_label`).
 
 All sweeps go through :class:`~milligym.physics.BatchSimulator` (the same kernel as
 :func:`~milligym.physics.simulate`; a lane is bit-identical to a ``simulate`` call with the

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from milligym._version import __version__
 from milligym.backends import add_backend_arguments, backend_from_args
+from milligym.validation.checks import fit_label
 from milligym.validation.markdown import render_markdown
 from milligym.validation.report import REASONS, Section, Settings
 from milligym.validation.runner import Integrity
@@ -70,7 +71,9 @@ def json_report(
         "integrity": dataclasses.asdict(integrity),
         "reasons": REASONS,
         "checks": [
-            dataclasses.asdict(c) | {"verdict": c.verdict} for sec in sections for c in sec.checks
+            dataclasses.asdict(c) | {"verdict": c.verdict, "fit": fit_label(c)}
+            for sec in sections
+            for c in sec.checks
         ],
     }
 

@@ -19,7 +19,8 @@ from typing import Any, Generic, TypeVar
 
 import numpy as np
 
-from milligym.validation.report import REASONS, Check
+from milligym.calibration.dataset import fitted_dataset
+from milligym.validation.report import REASONS, Check, Measures
 
 #: a suite's runs (whatever its measure functions read)
 Runs = TypeVar("Runs")
@@ -62,6 +63,26 @@ def miss_text(model: float, paper: float, unit: str) -> str:
     return f"Misses by {diff:+.3g}{u} ({diff / paper:+.0%}; model/paper = {model / paper:.3g})."
 
 
+#: fit-column labels (docs/validation.md)
+IN_SAMPLE = "in-sample"
+PREDICTION = "prediction"
+NOT_FITTED = "—"
+
+
+def fit_label(check: Check) -> str:
+    """:data:`IN_SAMPLE` if the check's robot was calibrated to a dataset that targeted
+    what the check measures (a point, an envelope cell or a relation side: agreement there
+    is by construction), :data:`PREDICTION` if it was calibrated but not to that, and
+    :data:`NOT_FITTED` for a robot nothing was fitted for (``table2``, ``mems``)."""
+    dataset = fitted_dataset(check.robot)
+    if dataset is None:
+        return NOT_FITTED
+    m = check.measures
+    if m is not None and dataset.fitted_sources(m.quantities, m.frequencies_hz, m.voltages_v):
+        return IN_SAMPLE
+    return PREDICTION
+
+
 def known_reasons(reasons: tuple[str, ...]) -> tuple[str, ...]:
     """``reasons`` unchanged; raises ``KeyError`` naming any key not in :data:`REASONS`."""
     unknown = [r for r in reasons if r not in REASONS]
@@ -84,6 +105,7 @@ def number_check(
     note: str = "",
     why: str = "",
     reasons: tuple[str, ...] = (),
+    measures: Measures | None = None,
 ) -> Check:
     """PASS if ``|model - paper| <= tolerance`` (relative or absolute, in ``unit``).
 
@@ -114,6 +136,7 @@ def number_check(
         " ".join(parts),
         robot,
         () if passed else cited,
+        measures,
     )
 
 
@@ -130,6 +153,7 @@ def range_check(
     note: str = "",
     why: str = "",
     reasons: tuple[str, ...] = (),
+    measures: Measures | None = None,
 ) -> Check:
     """PASS if ``low <= model <= high`` (in ``unit``); a non-finite model value fails."""
     passed = bool(math.isfinite(model) and low <= model <= high)
@@ -155,6 +179,7 @@ def range_check(
         " ".join(parts),
         robot,
         () if passed else cited,
+        measures,
     )
 
 
@@ -193,6 +218,8 @@ class ValueRow(Generic[Runs]):
         unit: unit of ``paper`` and of the measured value (``""``: dimensionless).
         model: how the model's number is measured.
         reasons: keys of :data:`~milligym.validation.report.REASONS` cited on a miss.
+        measures: what the row measures (decides whether it is in-sample; ``None``:
+            nothing a calibration dataset holds).
     """
 
     id: str
@@ -204,6 +231,7 @@ class ValueRow(Generic[Runs]):
     tol_rel: float | None = None
     tol_abs: float | None = None
     reasons: tuple[str, ...] = ()
+    measures: Measures | None = None
 
     def __post_init__(self) -> None:
         if (self.tol_rel is None) == (self.tol_abs is None):
@@ -225,6 +253,7 @@ class ValueRow(Generic[Runs]):
             note=measured.note,
             why=measured.why,
             reasons=self.reasons,
+            measures=self.measures,
         )
 
 
@@ -244,6 +273,7 @@ class RangeRow(Generic[Runs]):
     unit: str
     model: Measure[Runs]
     reasons: tuple[str, ...] = ()
+    measures: Measures | None = None
 
     def __post_init__(self) -> None:
         if not self.low <= self.high:
@@ -264,6 +294,7 @@ class RangeRow(Generic[Runs]):
             note=measured.note,
             why=measured.why,
             reasons=self.reasons,
+            measures=self.measures,
         )
 
 

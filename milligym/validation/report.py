@@ -99,6 +99,23 @@ REASONS: dict[str, str] = {
 
 
 @dataclass(frozen=True)
+class Measures:
+    """What a row measures, so that a calibration that fitted it can be found.
+
+    Attributes:
+        quantities: dataset quantities (``milligym.calibration.dataset.QUANTITIES``) the
+            row's number is one reading of (one paper statement may be fitted as a jump
+            and checked as a CoM height).
+        frequencies_hz: the drive frequencies it covers, ``(low, high)`` in Hz.
+        voltages_v: the drive voltages (V); ``None``: any.
+    """
+
+    quantities: tuple[str, ...]
+    frequencies_hz: tuple[float, float]
+    voltages_v: tuple[float, ...] | None = None
+
+
+@dataclass(frozen=True)
 class Check:
     """One row of the validation table.
 
@@ -112,6 +129,8 @@ class Check:
         note: how the number was computed; for a miss, by how much and why.
         robot: the preset the row belongs to.
         reasons: keys of :data:`REASONS` that explain a miss.
+        measures: what the row measures (``None``: nothing a calibration dataset holds,
+            e.g. an energy from C and V); decides whether the row is in-sample.
     """
 
     name: str
@@ -122,6 +141,7 @@ class Check:
     note: str = ""
     robot: str = ""
     reasons: tuple[str, ...] = ()
+    measures: Measures | None = None
 
     @property
     def verdict(self) -> str:

@@ -10,8 +10,17 @@ import pytest
 from milligym.physics import get_robot
 from milligym.physics import kernels as K
 from milligym.validation import checks
-from milligym.validation.checks import Measured, RangeRow, ValueRow, judge_rows
-from milligym.validation.report import REASONS, TOL_ENERGY, Settings
+from milligym.validation.checks import (
+    IN_SAMPLE,
+    NOT_FITTED,
+    PREDICTION,
+    Measured,
+    RangeRow,
+    ValueRow,
+    fit_label,
+    judge_rows,
+)
+from milligym.validation.report import REASONS, TOL_ENERGY, Check, Measures, Settings
 from milligym.validation.runner import Ensemble
 from milligym.validation.suites import energy, mems, mode_angle, multi_leg, two_leg
 
@@ -219,3 +228,20 @@ def test_energy_rows_measure_from_the_window_statistics():
         assert check.tolerance == f"±{TOL_ENERGY:.0%} (±0.064 uJ)"
     per_jump = energy.energy_per_jump(energy.EnergyRuns(robot, "literal", {(2.0, 160.0): twice}))
     assert per_jump.value == pytest.approx(25.6e-6 / 2.0 * 1e6)
+
+
+def test_rows_a_calibration_targeted_are_in_sample():
+    def row(robot, measures):
+        return Check("r", "p", "m", "t", True, robot=robot, measures=measures)
+
+    heights = ("jump_m", "com_max_m")
+    # a point of paper_biped.json, and a relation side (eta at 2 Hz / 160 V)
+    assert fit_label(row("biped", Measures(heights, (2.0, 2.0), (160.0,)))) == IN_SAMPLE
+    assert fit_label(row("biped", Measures(("eta",), (2.0, 2.0), (160.0,)))) == IN_SAMPLE
+    # the fit bounded jumps above 300 Hz at 100 V only
+    assert fit_label(row("biped", Measures(heights, (300.0, 1000.0), (100.0,)))) == IN_SAMPLE
+    assert fit_label(row("biped", Measures(heights, (300.0, 1000.0), (160.0,)))) == PREDICTION
+    assert fit_label(row("hexapod", None)) == PREDICTION  # e.g. a standing frequency
+    # the paper's own robots: nothing fitted, whatever the row measures
+    assert fit_label(row("table2", Measures(heights, (2.0, 2.0), (160.0,)))) == NOT_FITTED
+    assert fit_label(row("mems", None)) == NOT_FITTED

@@ -12,7 +12,16 @@ import numpy as np
 from milligym.physics import Robot, get_robot
 from milligym.physics import kernels as K
 from milligym.validation.checks import CheckRow, Measured, ValueRow, ensemble_text, judge_rows
-from milligym.validation.report import MM, MW, REASONS, TOL_ENERGY, TOL_ETA, UJ, Section
+from milligym.validation.report import (
+    MM,
+    MW,
+    REASONS,
+    TOL_ENERGY,
+    TOL_ETA,
+    UJ,
+    Measures,
+    Section,
+)
 from milligym.validation.runner import Context, Ensemble
 
 #: the energy conventions compared (``Robot.energy_convention``)
@@ -167,6 +176,7 @@ def energy_rows(convention: str) -> tuple[CheckRow, ...]:
                 cost_of_transport_at(f_hz, volts, paper),
                 tol_rel=TOL_ETA,
                 reasons=("eta",),
+                measures=Measures(("eta",), (f_hz, f_hz), (volts,)),
             )
             for f_hz, volts, paper in ETA_POINTS
         ),

@@ -16,7 +16,7 @@ from milligym.physics import Robot, get_robot
 from milligym.physics.metrics import cost_of_transport
 from milligym.physics.tables import stance_frequencies_hz
 from milligym.validation.checks import CheckRow, Measured, ValueRow, judge_rows
-from milligym.validation.report import MM, TOL_ETA, TOL_EXP, Section, Settings
+from milligym.validation.report import MM, TOL_ETA, TOL_EXP, Measures, Section, Settings
 from milligym.validation.runner import Context, Ensemble
 from milligym.validation.suites.common import fig4_frequencies, paper_voltages
 from milligym.validation.suites.energy import CONVENTIONS
@@ -159,6 +159,7 @@ MULTI_LEG_ROWS: tuple[CheckRow, ...] = (
         "mm",
         max_jump,
         tol_rel=TOL_EXP,
+        measures=Measures(("jump_m", "com_max_m"), (0.0, 10.0)),
     ),
     ValueRow(
         "top-speed",
@@ -168,6 +169,7 @@ MULTI_LEG_ROWS: tuple[CheckRow, ...] = (
         "mm/s",
         top_speed,
         tol_rel=TOL_EXP,
+        measures=Measures(("speed_mps",), (0.0, math.inf)),
     ),
     # the paper's 0.117 fits the literal reading (docs/model.md Sec. 11.3); the quadruped is assumed
     # to match the hexapod
@@ -181,6 +183,7 @@ MULTI_LEG_ROWS: tuple[CheckRow, ...] = (
             best_cost_of_transport(convention),
             tol_rel=TOL_ETA,
             reasons=("eta",),
+            measures=Measures(("eta",), (0.0, math.inf)),
         )
         for convention in CONVENTIONS
     ),

@@ -33,6 +33,7 @@ from milligym.validation.report import (
     TOL_SIM_CHAOTIC,
     TOL_SIM_REGULAR,
     Check,
+    Measures,
     Section,
     Settings,
 )
@@ -217,6 +218,10 @@ def hop_limit_omega(runs: TwoLegRuns) -> Measured | None:
 def two_leg_rows(settings: Settings) -> tuple[CheckRow, ...]:
     """The paper numbers checked for a two-leg robot, in report order."""
     half = f"50 % point of {settings.transition_seeds} seeds"
+    # what the rows measure (a calibration that fitted it makes the row in-sample)
+    at_fig10 = Measures(("speed_mps",), (5.0, 5.0), (160.0,))
+    at_fig11 = Measures(("speed_mps",), (200.0, 200.0), (100.0,))
+    transition_scan = Measures(("hop_fraction",), (1.0, 40.0), (TRANSITION_VOLTAGE_V,))
     max_jump_label = "~2 mm exp ('half its body height'; voltage not stated)"
     return (
         ValueRow(
@@ -227,6 +232,7 @@ def two_leg_rows(settings: Settings) -> tuple[CheckRow, ...]:
             "mm",
             fig9_jump,
             tol_rel=TOL_SIM_REGULAR,
+            measures=Measures(("jump_m", "com_max_m"), (2.0, 2.0), (160.0,)),
         ),
         ValueRow(
             "max-jump-160v",
@@ -237,6 +243,7 @@ def two_leg_rows(settings: Settings) -> tuple[CheckRow, ...]:
             low_frequency_max_jump(160.0),
             tol_rel=TOL_EXP,
             reasons=("jump-voltage",),
+            measures=Measures(("jump_m", "com_max_m"), (0.0, 10.0), (160.0,)),
         ),
         ValueRow(
             "max-jump-200v",
@@ -247,6 +254,7 @@ def two_leg_rows(settings: Settings) -> tuple[CheckRow, ...]:
             low_frequency_max_jump(200.0),
             tol_rel=TOL_EXP,
             reasons=("jump-voltage",),
+            measures=Measures(("jump_m", "com_max_m"), (0.0, 10.0), (200.0,)),
         ),
         ValueRow(
             "fig10-speed-sim",
@@ -257,6 +265,7 @@ def two_leg_rows(settings: Settings) -> tuple[CheckRow, ...]:
             fig10_speed,
             tol_rel=TOL_SIM_REGULAR,
             reasons=("hop-progress",),
+            measures=at_fig10,
         ),
         ValueRow(
             "fig10-speed-exp",
@@ -267,6 +276,7 @@ def two_leg_rows(settings: Settings) -> tuple[CheckRow, ...]:
             fig10_speed,
             tol_rel=TOL_EXP,
             reasons=("hop-progress",),
+            measures=at_fig10,
         ),
         ValueRow(
             "fig11-speed-sim",
@@ -277,6 +287,7 @@ def two_leg_rows(settings: Settings) -> tuple[CheckRow, ...]:
             fig11_speed,
             tol_rel=TOL_SIM_CHAOTIC,
             reasons=("high-frequency",),
+            measures=at_fig11,
         ),
         ValueRow(
             "fig11-speed-exp",
@@ -287,6 +298,7 @@ def two_leg_rows(settings: Settings) -> tuple[CheckRow, ...]:
             fig11_speed,
             tol_abs=4.5,
             reasons=("high-frequency",),
+            measures=at_fig11,
         ),
         RangeRow(
             "transition-nominal-sim",
@@ -297,6 +309,7 @@ def two_leg_rows(settings: Settings) -> tuple[CheckRow, ...]:
             "Hz",
             transition_nominal,
             reasons=("two-pi",),
+            measures=transition_scan,
         ),
         RangeRow(
             "transition-half-sim",
@@ -307,6 +320,7 @@ def two_leg_rows(settings: Settings) -> tuple[CheckRow, ...]:
             "Hz",
             transition_half,
             reasons=("two-pi",),
+            measures=transition_scan,
         ),
         RangeRow(
             "transition-nominal-exp",
@@ -317,6 +331,7 @@ def two_leg_rows(settings: Settings) -> tuple[CheckRow, ...]:
             "Hz",
             transition_nominal,
             reasons=("two-pi",),
+            measures=transition_scan,
         ),
         RangeRow(
             "transition-half-exp",
@@ -327,6 +342,7 @@ def two_leg_rows(settings: Settings) -> tuple[CheckRow, ...]:
             "Hz",
             transition_half,
             reasons=("two-pi",),
+            measures=transition_scan,
         ),
         ValueRow(
             "hop-limit-omega",
@@ -337,6 +353,7 @@ def two_leg_rows(settings: Settings) -> tuple[CheckRow, ...]:
             hop_limit_omega,
             tol_rel=TOL_SIM_REGULAR,
             reasons=("two-pi",),
+            measures=transition_scan,
         ),
     )
 
@@ -381,6 +398,7 @@ def high_frequency_height_checks(sweeps: dict[float, Ensemble], name: str) -> li
                 ">= 300 Hz." + ("" if passed else f" Misses by {mean - 1.0:+.2g} mm."),
                 name,
                 () if passed else ("high-jumps",),
+                Measures(("jump_m", "com_max_m"), (300.0, 1000.0), (volts,)),
             )
         )
     return checks
