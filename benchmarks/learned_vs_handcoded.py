@@ -12,7 +12,10 @@ mean and spread (sd over seeds).
 Per policy: mean return with its 95 % interval (1.96 sd / sqrt n), the success rate, the
 energy per metre (all episodes' charging energy over all their distance, mJ/mm) and the
 paired difference to ``reactive`` with its 95 % interval (the same episodes, so the
-difference's interval is much narrower than the two returns' intervals).
+difference's interval is much narrower than the two returns' intervals); for a trained
+policy also the paired difference to the strongest hand-coded policy of the entry (the
+one with the highest mean return on these same episodes - picked on the evaluation
+episodes, which favours the baseline).
 
 ``--best-fixed-seeds K`` (default 64) adds the strongest constant drive: searched over
 the whole drive grid and the robot's gait-map drives (``agents.scores.best_fixed_drive``)
@@ -146,12 +149,19 @@ def evaluate(
                 for run in mode_runs:
                     played[str(run)] = play(make_policy(str(run), config), kwargs, seeds)
                 rows = {p: policy_row(e, played["reactive"]) for p, e in played.items()}
+                hand_coded = [p for p in played if p not in {str(r) for r in mode_runs}]
+                strongest = max(hand_coded, key=lambda p: rows[p]["return"]["mean"])
+                for run in mode_runs:
+                    rows[str(run)]["minus_strongest"] = mean_ci(
+                        played[str(run)].returns - played[strongest].returns
+                    )
                 means = [rows[str(r)]["return"]["mean"] for r in mode_runs]
                 entry = {
                     "entry": name,
                     "episodes": episodes,
                     "shifted": shifted,
                     "policies": rows,
+                    "strongest_hand_coded": strongest,
                     "learned_mean_over_seeds": float(np.mean(means)) if means else None,
                     "learned_sd_over_seeds": float(np.std(means, ddof=1))
                     if len(means) > 1
@@ -168,31 +178,38 @@ def evaluate(
     return out
 
 
+def ci_text(stat: dict) -> str:
+    """``"+m [+low, +high]"`` of a :func:`mean_ci` result."""
+    return f"{stat['mean']:+.1f} [{stat['ci_low']:+.1f}, {stat['ci_high']:+.1f}]"
+
+
 def markdown(entries: list) -> str:
     lines = [
-        "| entry | policy | return [95 % CI] | success | mJ/mm | minus reactive [95 % CI] |",
-        "|---|---|---|---|---|---|",
+        "| entry | policy | return [95 % CI] | success | mJ/mm | minus reactive [95 % CI] "
+        "| minus strongest hand-coded [95 % CI] |",
+        "|---|---|---|---|---|---|---|",
     ]
     for e in entries:
         for name, row in e["policies"].items():
             r = row["return"]
             label = name if name in HAND_CODED or name.startswith("best fixed") else Path(name).name
             diff = row.get("minus_reactive")
-            diff_text = (
-                "-"
-                if name == "reactive"
-                else f"{diff['mean']:+.1f} [{diff['ci_low']:+.1f}, {diff['ci_high']:+.1f}]"
-            )
+            diff_text = "-" if name == "reactive" else ci_text(diff)
+            if "minus_strongest" in row:
+                strongest = e["strongest_hand_coded"]
+                strongest_text = f"{ci_text(row['minus_strongest'])} (vs {strongest})"
+            else:
+                strongest_text = "**strongest**" if name == e.get("strongest_hand_coded") else ""
             lines.append(
                 f"| {e['entry']} | {label} | {r['mean']:.1f} "
                 f"[{r['ci_low']:.1f}, {r['ci_high']:.1f}] | {100 * row['success']:.0f} % "
-                f"| {row['energy_per_mm_mj']:.3f} | {diff_text} |"
+                f"| {row['energy_per_mm_mj']:.3f} | {diff_text} | {strongest_text} |"
             )
         if e["learned_mean_over_seeds"] is not None:
             lines.append(
                 f"| {e['entry']} | **learned, mean (sd) over seeds** | "
                 f"**{e['learned_mean_over_seeds']:.1f} ({e['learned_sd_over_seeds']:.1f})** "
-                "| | | |"
+                "| | | | |"
             )
     return "\n".join(lines)
 

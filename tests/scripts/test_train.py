@@ -215,6 +215,15 @@ def test_v1_warm_started_run_clones_acts_on_the_palette_and_resumes(tmp_path):
     assert len(fixed) == 1 and names == {"reactive", "planner", str(run), *fixed}
     assert entries[0]["policies"][str(run)]["return"]["n"] == 3
     assert entries[0]["policies"][fixed[0]]["return"]["n"] == 3  # played on the same episodes
+    # the paired difference to the entry's strongest hand-coded policy (best mean return)
+    policies = entries[0]["policies"]
+    strongest = entries[0]["strongest_hand_coded"]
+    assert strongest in {"reactive", "planner", *fixed}
+    assert all(
+        policies[strongest]["return"]["mean"] >= policies[n]["return"]["mean"]
+        for n in {"reactive", "planner", *fixed}
+    )
+    assert policies[str(run)]["minus_strongest"]["n"] == 3
     # a resume continues without a second warm start, and may not change it
     proc = _train(tmp_path, "--resume", str(run), "--total-timesteps", "512")
     assert proc.returncode == 0, proc.stderr[-2000:]
