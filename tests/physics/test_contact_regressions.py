@@ -244,3 +244,15 @@ def test_two_coupled_feet_landing_in_turn_do_not_chatter():
     assert stats[K.S_MAX_EVENTS_HALF] < 1000 and stats[K.S_KE_GAIN] == 0
     budget = stats[K.S_W_ACT] - stats[K.S_DAMP] - stats[K.S_IMPACT_LOSS] - stats[K.S_FRICTION_LOSS]
     assert abs(budget - (sim.mechanical_energy_j()[0] - e0)) <= 1e-9 * abs(stats[K.S_W_ACT])
+
+
+def test_calibrated_biped_modules_hopping_at_2_2_hz_does_not_chatter():
+    """The calibrated two-module biped, realisation 12, at 2.2 Hz / 100 V hit the event cap
+    1.9-2.0 s in (one of 32 realisations over 10 s) before the sub-threshold pull rule
+    (docs/model_sagittal.md Sec. 4); now every one of the 32 runs its 10 s."""
+    robot = get_robot("biped_modules").with_spread(12)
+    terrain = Terrain(height_m=(0.0,), surfaces=(robot.surface,))
+    sim = BatchSimulator([robot], terrain, parallel=False)
+    stats = sim.advance(2.2, 100.0, 2.5, check=False)[0]
+    assert sim.status[0] == K.OK, sim.error_message(0)
+    assert stats[K.S_MAX_EVENTS_HALF] < 1000 and stats[K.S_IMPACTS] > 0
