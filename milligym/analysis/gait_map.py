@@ -35,7 +35,7 @@ from milligym.backends import add_backend_arguments, backend_from_args
 from milligym.physics import gait as gaits
 from milligym.physics import kernels as K
 from milligym.physics.metrics import cost_of_transport, window_metrics, window_schedule
-from milligym.physics.presets import get_robot, robot_names
+from milligym.physics.presets import get_robot, robot_names, sagittal_robot_names
 from milligym.physics.robot import Robot
 from milligym.physics.sweep import DEFAULT_CHUNK, run_lanes
 
@@ -92,6 +92,10 @@ class GaitMap:
     failed_lanes: int = 0
     #: failed realisations per cell, (n_voltages, n_frequencies); None: none failed
     failed_seeds: np.ndarray | None = None
+    #: realisations per cell that tumbled (sagittal robots), same shape; None: none did
+    tumbled_seeds: np.ndarray | None = None
+    #: every failed lane: its drive, realisation and the simulator's error message
+    failures: list[dict[str, Any]] = field(default_factory=list)
     #: compute time of each chunk of lanes where it ran (s; the backend's per-chunk cost)
     chunk_seconds: list[float] = field(default_factory=list)
     local_maxima: dict[str, list[Excitation]] = field(default_factory=dict)
@@ -112,10 +116,11 @@ class GaitMap:
     def regime_masks(self) -> dict[str, np.ndarray]:
         # regular hopping: at least REGULAR_HOP_FRACTION of the realisations hop (a cell
         # where the seeds split evenly between hop and irregular is not a regular hop)
-        # a cell with a failed realisation is no candidate for either optimum
+        # a cell with a failed or tumbled realisation is no candidate for either optimum
         usable = np.isfinite(self.speed_mps) & np.isfinite(self.jump_m)
-        if self.failed_seeds is not None:
-            usable &= self.failed_seeds == 0
+        for lost in (self.failed_seeds, self.tumbled_seeds):
+            if lost is not None:
+                usable &= lost == 0
         hop = usable & (np.nan_to_num(self.hop_fraction) >= REGULAR_HOP_FRACTION)
         if np.any(hop):
             # a hop worth the name: at least half the map's largest hop (the paper's
@@ -176,6 +181,7 @@ class GaitMap:
             },
             "seconds": self.seconds,
             "failed_lanes": self.failed_lanes,
+            "failures": self.failures,
             "optimal_running": asdict(self.optimal_running) if self.optimal_running else None,
             "optimal_hopping": asdict(self.optimal_hopping) if self.optimal_hopping else None,
             "local_maxima": {k: [asdict(e) for e in v] for k, v in self.local_maxima.items()},
@@ -284,6 +290,16 @@ def gait_map(
         seconds=time.perf_counter() - start,
         failed_lanes=len(sweep.errors),
         failed_seeds=np.sum(failed, axis=2),
+        tumbled_seeds=np.sum(codes == gaits.TUMBLE, axis=2),
+        failures=[
+            {
+                "frequency_hz": float(f[lane]),
+                "voltage_v": float(v[lane]),
+                "seed": cells[lane][2],
+                "error": message,
+            }
+            for lane, message in sorted(sweep.errors.items())
+        ],
         chunk_seconds=sweep.chunk_seconds,
     )
     result.find_local_maxima()
@@ -393,7 +409,7 @@ def main(argv: list[str] | None = None) -> int:
         prog="python -m milligym.analysis.gait_map",
         description="Sweep a robot's gait map (Fig. 13).",
     )
-    parser.add_argument("--robot", default="biped", choices=robot_names())
+    parser.add_argument("--robot", default="biped", choices=robot_names() + sagittal_robot_names())
     parser.add_argument("--out", type=Path, default=Path("gait_map"))
     parser.add_argument("--frequencies", type=int, default=40, help="log-spaced 1-400 Hz")
     parser.add_argument("--voltages", type=int, default=20, help="linear 10 V - V_max")

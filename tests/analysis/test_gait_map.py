@@ -1,6 +1,7 @@
 """analysis.gait_map: the regime rules that pick the baselines' optimal drives."""
 
 import numpy as np
+import pytest
 
 from milligym.analysis.gait_map import REGULAR_HOP_FRACTION, GaitMap
 from milligym.physics import gait as gaits
@@ -79,6 +80,9 @@ def test_a_failed_lane_leaves_its_cell_out_and_the_regimes_intact(monkeypatch):
     hurt = gait_map("biped", *grid, seeds=4, window_s=0.5, progress=False)
     assert hurt.failed_lanes == 2  # seed 0 at 8 Hz, at both voltages
     assert hurt.failed_seeds[:, 1].tolist() == [1, 1]
+    assert [(x["frequency_hz"], x["seed"]) for x in hurt.failures] == [(8.0, 0), (8.0, 0)]
+    assert "contact paradox" in hurt.failures[0]["error"]
+    assert hurt.summary()["failures"] == hurt.failures
     assert np.all(np.isfinite(hurt.speed_mps)) and np.all(np.isfinite(hurt.jump_m))
     masks, clean_masks = hurt.regime_masks(), clean.regime_masks()
     assert not masks["hopping"][:, 1].any() and not masks["running"][:, 1].any()
@@ -87,3 +91,24 @@ def test_a_failed_lane_leaves_its_cell_out_and_the_regimes_intact(monkeypatch):
     for name in ("hopping", "running"):
         np.testing.assert_array_equal(masks[name][:, keep], clean_masks[name][:, keep])
     assert hurt.optimal_hopping is not None and hurt.optimal_hopping.frequency_hz == 3.0
+
+
+def test_a_sagittal_robot_maps_with_its_tumbling_cells_out_of_the_regimes():
+    """hexapod_modules tumbles at the high-voltage, high-frequency corner (the paper's
+    Sec. 6.2); such a cell is labelled 'tumble' and is no candidate for an optimum."""
+    from milligym.analysis.gait_map import gait_map, main
+
+    result = gait_map(
+        "hexapod_modules", [5.0, 400.0], [20.0, 200.0], seeds=2, window_s=1.0, progress=False
+    )
+    assert result.tumbled_seeds[1, 1] == 2 and result.gait[1, 1] == gaits.TUMBLE
+    assert result.tumbled_seeds[0].tolist() == [0, 0]
+    masks = result.regime_masks()
+    assert not masks["hopping"][1, 1] and not masks["running"][1, 1]
+    assert (
+        result.optimal_running is None
+        or result.optimal_running.voltage_v != 200.0
+        or (result.optimal_running.frequency_hz != 400.0)
+    )
+    with pytest.raises(SystemExit):  # an unknown robot is refused, sagittal ones are listed
+        main(["--robot", "hexapod_legs"])
