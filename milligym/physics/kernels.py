@@ -689,17 +689,24 @@ def _first_root(
         tol2 = _ROOT_REL_TOL * (2.0 * abs(c2) + e2)
         if f0 <= tol:
             # At (or numerically at) zero: a root unless the function is provably leaving.
-            # A dip that the next derivative reverses within s_min (e.g. a foot whose
-            # acceleration is -1e-10 m/s^2 at a lift-off decided within round-off) is
-            # not a contact.
+            # A dip that the next derivative reverses within s_min, or so shallow that F
+            # stays within tol of zero until it reverses (e.g. a foot whose acceleration
+            # is -1e-10 m/s^2 at a lift-off decided within round-off: its lowest point,
+            # 2 |f2|^3 / (3 f3^2) below, is far below round-off), is not a contact.
             if f0 < -tol:
                 return t, it + 1
             if f1 < -tol1:
-                if not (f2 > 0.0 and -2.0 * f1 < f2 * s_min):
+                if not (f2 > 0.0 and (-2.0 * f1 < f2 * s_min or f1 * f1 <= 2.0 * f2 * (tol + f0))):
                     return t, it + 1
             elif f1 <= tol1:
                 if f2 < -tol2:
-                    if not (f3 > 0.0 and -3.0 * f2 < f3 * s_min):
+                    if not (
+                        f3 > 0.0
+                        and (
+                            -3.0 * f2 < f3 * s_min
+                            or -2.0 * f2 * f2 * f2 <= 3.0 * f3 * f3 * (tol + f0)
+                        )
+                    ):
                         return t, it + 1
                 elif f2 <= tol2 and f3 < -_ROOT_REL_TOL * e3:
                     return t, it + 1

@@ -256,3 +256,22 @@ def test_calibrated_biped_modules_hopping_at_2_2_hz_does_not_chatter():
     stats = sim.advance(2.2, 100.0, 2.5, check=False)[0]
     assert sim.status[0] == K.OK, sim.error_message(0)
     assert stats[K.S_MAX_EVENTS_HALF] < 1000 and stats[K.S_IMPACTS] > 0
+
+
+@pytest.mark.parametrize(("name", "calls"), [("hexapod_modules", 10), ("quadruped_modules", 1)])
+def test_a_foot_lifting_at_a_grazing_instant_does_not_touch_down_again_at_once(name, calls):
+    """The calibrated hexapod and quadruped at 20 Hz / 160 V hit the event cap 9 s in
+    (in 1 s calls) and 10 s in (one call): a slipping foot lifted where the root search put its normal
+    force at zero (1.4e-12 N); in flight its acceleration was that residual's image,
+    -5.7e-9 m/s^2, reversed by a jerk of 3,100 m/s^3 within 2 ps, and the touchdown search
+    called the dip a touchdown at once; the landing (no impulse) put the foot back into slip
+    with the same residual: 10,000 events in 20 ns. A dip whose lowest point stays within
+    the zero tolerance is no touchdown (_first_root). Over 10 s at the 16 constant drives
+    of a scan, 4 realisations each, 12 of 160 hexapod and 7 of 160 quadruped lanes failed
+    before, none after."""
+    robot = get_robot(name)
+    sim = BatchSimulator([robot], parallel=False)
+    for _ in range(calls):
+        stats = sim.advance(20.0, 160.0, 10.0 / calls, check=False)[0]
+        assert sim.status[0] == K.OK, sim.error_message(0)
+        assert stats[K.S_MAX_EVENTS_HALF] < 1000 and stats[K.S_KE_GAIN] == 0
