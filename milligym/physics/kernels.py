@@ -613,7 +613,20 @@ def _event_coefficients(tb, i, p, d, nt, nfn, cpoly, lw, ld, weq, a, w0, wd0, wd
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _first_root(
-    c0, c1, c2, coef, k, lam_row, wt_row, nt, horizon, mag_row, abs_lam, t_begin, ez_row
+    c0,
+    c1,
+    c2,
+    coef,
+    k,
+    lam_row,
+    wt_row,
+    nt,
+    horizon,
+    mag_row,
+    abs_lam,
+    t_begin,
+    ez_row,
+    shallow_dips,
 ):
     """First t in [0, horizon] where F reaches 0 from above, or -1 (none), -2 (failed).
 
@@ -630,7 +643,10 @@ def _first_root(
     1e-12 g H^2 / 2 above the ground). Returns (t, evaluations). ``abs_lam`` holds the
     |lambda_j| (1/s, given), ``mag_row`` is scratch. A non-empty ``ez_row`` receives the
     factors e^{lambda_j t} of the last evaluation, i.e. of the root returned, so that the
-    caller can propagate to it without transcendental calls.
+    caller can propagate to it without transcendental calls. With ``shallow_dips`` a dip
+    whose lowest point stays within the zero tolerance is no root either (the sagittal
+    event search; the symmetric kernel keeps its event sequences bit for bit, docs/model.md
+    Sec. 8.3).
     """
     scale_exp = 0.0
     lam_max = 0.0
@@ -696,7 +712,13 @@ def _first_root(
             if f0 < -tol:
                 return t, it + 1
             if f1 < -tol1:
-                if not (f2 > 0.0 and (-2.0 * f1 < f2 * s_min or f1 * f1 <= 2.0 * f2 * (tol + f0))):
+                if not (
+                    f2 > 0.0
+                    and (
+                        -2.0 * f1 < f2 * s_min
+                        or (shallow_dips and f1 * f1 <= 2.0 * f2 * (tol + f0))
+                    )
+                ):
                     return t, it + 1
             elif f1 <= tol1:
                 if f2 < -tol2:
@@ -704,7 +726,7 @@ def _first_root(
                         f3 > 0.0
                         and (
                             -3.0 * f2 < f3 * s_min
-                            or -2.0 * f2 * f2 * f2 <= 3.0 * f3 * f3 * (tol + f0)
+                            or (shallow_dips and -2.0 * f2 * f2 * f2 <= 3.0 * f3 * f3 * (tol + f0))
                         )
                     ):
                         return t, it + 1
@@ -1449,6 +1471,7 @@ def _exact_piece(tb, gr, x, ix, i, p, nfn, nt, horizon, t_begin, stats, rec, opt
             abs_lam,
             t_begin,
             ez_search,
+            False,
         )
         stats[i, S_ROOT_ITERATIONS] += n_eval
         if root == -2.0:
@@ -3534,6 +3557,7 @@ def _sg_sup(tb, r, s, dd, nt, row, const, sign, length, best, ws, wc):
             ws[SW_ABSL],
             t,
             lam_row[:0],
+            False,
         )
         if not rising:
             for j in range(nt):
@@ -3897,6 +3921,7 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                     ws[SW_ABSL],
                     t_begin,
                     tb.clam[r, s][:0],
+                    True,
                 )
                 stats[i, S_ROOT_ITERATIONS] += n_eval
                 if root == -2.0:

@@ -260,15 +260,15 @@ def test_calibrated_biped_modules_hopping_at_2_2_hz_does_not_chatter():
 
 @pytest.mark.parametrize(("name", "calls"), [("hexapod_modules", 10), ("quadruped_modules", 1)])
 def test_a_foot_lifting_at_a_grazing_instant_does_not_touch_down_again_at_once(name, calls):
-    """The calibrated hexapod and quadruped at 20 Hz / 160 V hit the event cap 9 s in
-    (in 1 s calls) and 10 s in (one call): a slipping foot lifted where the root search put its normal
-    force at zero (1.4e-12 N); in flight its acceleration was that residual's image,
-    -5.7e-9 m/s^2, reversed by a jerk of 3,100 m/s^3 within 2 ps, and the touchdown search
-    called the dip a touchdown at once; the landing (no impulse) put the foot back into slip
-    with the same residual: 10,000 events in 20 ns. A dip whose lowest point stays within
-    the zero tolerance is no touchdown (_first_root). Over 10 s at the 16 constant drives
-    of a scan, 4 realisations each, 12 of 160 hexapod and 7 of 160 quadruped lanes failed
-    before, none after."""
+    """The calibrated hexapod and quadruped at 20 Hz / 160 V hit the event cap 9 s in (in
+    1 s calls) and 10 s in (one call): a slipping foot lifted where the root search put
+    its normal force at zero (1.4e-12 N); in flight its acceleration was that residual's
+    image, -5.7e-9 m/s^2, reversed by a jerk of 3,100 m/s^3 within 2 ps, and the touchdown
+    search called the dip a touchdown at once; the landing (no impulse) put the foot back
+    into slip with the same residual: 10,000 events in 20 ns. A dip whose lowest point
+    stays within the zero tolerance is no touchdown (_first_root's shallow_dips). Over
+    10 s at 16 constant drives x 4 realisations, 12 of 160 hexapod and 7 of 160 quadruped
+    lanes failed before, none after."""
     robot = get_robot(name)
     sim = BatchSimulator([robot], parallel=False)
     for _ in range(calls):

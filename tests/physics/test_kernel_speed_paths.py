@@ -46,13 +46,29 @@ def test_root_search_returns_the_exponentials_at_its_root():
     ez = np.zeros(1, complex)
     # F(t) = 1 - 10 t + 2 Re(C e^{lambda t}): a root near t = 0.1 s
     root, n_eval = K._first_root(
-        1.0, -10.0, 0.0, coef, 0, lam, np.array([2.0]), 1, 1.0, np.zeros(1), abs_lam, 0.0, ez
+        1.0, -10.0, 0.0, coef, 0, lam, np.array([2.0]), 1, 1.0, np.zeros(1), abs_lam, 0.0, ez, False
     )
     assert 0.09 < root < 0.11 and n_eval > 1
     exact = cmath.exp(lam[0] * root)
     assert abs(ez[0] - exact) <= 1e-14 * abs(exact)
     # the start t = 0 skips the transcendental calls: e^0 = 1
     root0, _ = K._first_root(
-        -1.0, 0.0, 0.0, coef, 0, lam, np.array([2.0]), 1, 1.0, np.zeros(1), abs_lam, 0.0, ez
+        -1.0, 0.0, 0.0, coef, 0, lam, np.array([2.0]), 1, 1.0, np.zeros(1), abs_lam, 0.0, ez, False
     )
     assert root0 == 0.0 and ez[0] == 1.0
+
+
+def test_a_dip_that_stays_within_round_off_is_no_root_with_shallow_dips():
+    # F = a (cos wt - 1) + |b| (wt - sin wt) - eps t^2 / 2 (a, |b| > 0): zero value and
+    # slope at t = 0, curvature -eps, jerk |b| w^3, so F dips to 2 eps^3 / (3 (b w^3)^2)
+    # = 7e-31 below zero, far below the zero tolerance (~2e-15), and is positive after
+    # 3 eps / (|b| w^3) = 3 ps; the jerk does not reverse the dip within s_min = 1 ps
+    w, a, b, eps = 1000.0, 1e-3, -1e-3, 1e-6
+    lam = np.array([complex(0.0, w)])
+    coef = np.array([[complex(a, -b)]])  # Re(C e^{iwt}) = a cos wt + b sin wt
+    args = (lam, np.array([1.0]), 1, 0.01, np.zeros(1), np.abs(lam), 0.0, lam[:0])
+    c0, c1, c2 = -a, -b * w, (a * w * w - eps) / 2.0
+    root_old, _ = K._first_root(c0, c1, c2, coef, 0, *args, False)
+    root_new, _ = K._first_root(c0, c1, c2, coef, 0, *args, True)
+    assert root_old == 0.0
+    assert root_new == -1.0
