@@ -10,7 +10,7 @@ between jitted functions (numba passes every array as its unpacked struct). Usag
         python benchmarks/perf_kernel.py run table2 20 160 3000 --code /tmp/k.code
     python benchmarks/perf_kernel.py report /tmp/k.data --code /tmp/k.code
 
-``run`` advances one lane of ``robot`` (a symmetric or a leg-module preset) at ``f`` Hz and ``V`` volts for ``n`` calls of
+``run`` advances one lane of ``robot`` at ``f`` Hz and ``V`` volts for ``n`` calls of
 10 s each (``NUMBA_DISABLE_CACHE=1``: only freshly compiled code has the symbol
 table); ``report`` prints the kernel's samples (jitted code and libm) per function.
 """
@@ -34,9 +34,7 @@ def run(robot: str, f: float, v: float, n: int, code_path: str) -> None:
 
     b = BatchSimulator([get_robot(robot)], parallel=False)
     b.advance(f, v, 1.0, check_inputs=False)
-    # A leg-module (sagittal) robot runs the sagittal kernel, the others the symmetric one.
-    entry = K.sag_advance_serial if K.sag_advance_serial.signatures else K.advance_serial
-    lib = entry.overloads[entry.signatures[0]].library
+    lib = K.advance_serial.overloads[K.advance_serial.signatures[0]].library
     found = []
     for fn in lib._final_module.functions:
         if fn.is_declaration:

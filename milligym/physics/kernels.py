@@ -2061,6 +2061,12 @@ SG_DM = 2 * SG_NQ  # reduced state dimension
 SG_NR = 2 * SG_NC  # constraint rows
 SG_NFN = 3 * SG_NC + 2  # event functions
 SG_W = 32  # workspace row width (>= SG_DM + 4, >= SG_NR + 2)
+# complex workspace rows (wc): 0 modal amplitudes, 1 .. SG_NFN event-function coefficients,
+# SG_NFN + 1, + 2 energy-integral factors, then e^{lambda_j t} at the root search's last
+# evaluation and at the piece's event (the accepted root)
+SWC_ROOT_EXP = SG_NFN + 3
+SWC_EVENT_EXP = SG_NFN + 4
+SG_NWC = SG_NFN + 5
 
 CM_OFF, CM_STICK, CM_SLIP_P, CM_SLIP_N = 0, 1, 2, 3
 RO_FOOT, RO_FLANGE, RO_CORNER = 0, 1, 2
@@ -3072,6 +3078,18 @@ def _sg_piece_setup(tb, r, s, q, qd, vcmd, ws, wc):
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _sg_z_at(tb, r, s, dd, nt, ws, wc, tau, z, zd):
     """Reduced state z and its rate at piece time tau."""
+    ez = wc[SWC_ROOT_EXP]
+    for j in range(nt):
+        lam = tb.clam[r, s, j]
+        ex = math.exp(lam.real * tau)
+        ez[j] = complex(ex * math.cos(lam.imag * tau), ex * math.sin(lam.imag * tau))
+    _sg_z_from_exp(tb, r, s, dd, nt, ws, wc, tau, ez, z, zd)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_z_from_exp(tb, r, s, dd, nt, ws, wc, tau, ez, z, zd):
+    """z and its rate at piece time tau from the factors ez[j] = e^{lambda_j tau} (the root
+    search's, at an event: no transcendental calls, the same values bit for bit)."""
     p0 = ws[SW_P0]
     p1 = ws[SW_P1]
     p2 = ws[SW_P2]
@@ -3081,8 +3099,7 @@ def _sg_z_at(tb, r, s, dd, nt, ws, wc, tau, z, zd):
     amp = wc[0]
     for j in range(nt):
         lam = tb.clam[r, s, j]
-        ex = math.exp(lam.real * tau)
-        e = amp[j] * complex(ex * math.cos(lam.imag * tau), ex * math.sin(lam.imag * tau))
+        e = amp[j] * ez[j]
         el = e * lam
         wt = tb.cwt[r, s, j]
         for d in range(dd):
@@ -3906,6 +3923,8 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
             _sg_event_coefs(tb, r, s, dd, nt, nfn, ws, we, wc, wi)
             for j in range(nt):
                 ws[SW_ABSL, j] = abs(tb.clam[r, s, j])
+            ez_search = wc[SWC_ROOT_EXP]
+            ez_event = wc[SWC_EVENT_EXP]
             for k in range(nfn):
                 root, n_eval = _first_root(
                     we[k, WE_C0],
@@ -3920,7 +3939,7 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                     ws[SW_MAG],
                     ws[SW_ABSL],
                     t_begin,
-                    tb.clam[r, s][:0],
+                    ez_search,
                     True,
                 )
                 stats[i, S_ROOT_ITERATIONS] += n_eval
@@ -3930,11 +3949,12 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                     t_event = root
                     kind = wi[WI_KIND, k]
                     ev_c = wi[WI_CON, k]
+                    for j in range(nt):
+                        ez_event[j] = ez_search[j]
             if kind != SE_NONE and kind != SE_TUMBLE:
                 # events of the same kind that reach zero at the same instant (symmetric
                 # contacts) fire together
                 ev_mask = 0
-                lam_row = tb.clam[r, s]
                 for k in range(nfn):
                     if wi[WI_KIND, k] != kind:
                         continue
@@ -3944,11 +3964,7 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                         + (abs(we[k, WE_C1]) + abs(we[k, WE_C2]) * t_event) * t_event
                     )
                     for j in range(nt):
-                        lam = lam_row[j]
-                        ex = math.exp(lam.real * t_event)
-                        term = wc[1 + k, j] * complex(
-                            ex * math.cos(lam.imag * t_event), ex * math.sin(lam.imag * t_event)
-                        )
+                        term = wc[1 + k, j] * ez_event[j]
                         val += tb.cwt[r, s, j] * term.real
                         mag += tb.cwt[r, s, j] * abs(term)
                     if abs(val) <= 1e-9 * mag:
@@ -3994,7 +4010,10 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
             if sensing:
                 psi0 = x[i, XS_PH] + omega * (t_now - x[i, XS_PHT])
                 _sg_piece_sensing(tb, r, s, rr, dd, nt, nq, omega, psi0, t_event, ws, wc, stats, i)
-            _sg_z_at(tb, r, s, dd, nt, ws, wc, t_event, z, zd)
+            if kind != SE_NONE:
+                _sg_z_from_exp(tb, r, s, dd, nt, ws, wc, t_event, ez_event, z, zd)
+            else:
+                _sg_z_at(tb, r, s, dd, nt, ws, wc, t_event, z, zd)
             _sg_q_from_z(tb, r, s, rr, nq, z, zd, ws[SW_RHO], q, qd)
             if diag:
                 work = 0.0
@@ -4498,7 +4517,7 @@ def sag_advance_batch(
     lane waits at the start of a piece for the table of configuration ix[i, IS_NEED]);
     rec (R, SG_NREC), cyc (C, NCYC), evlog (E, NLOG) lane-0 buffers; opts (NOPT,);
     scratch ws (N, SG_NWS, SG_W), wm (N, SG_NWM, SG_NR, SG_W), we (N, SG_NFN, SG_W),
-    wc (N, SG_NFN + 3, SG_W) complex, wi (N, SG_NWI, SG_W) int64.
+    wc (N, SG_NWC, SG_W) complex, wi (N, SG_NWI, SG_W) int64.
     """
     for i in prange(x.shape[0]):
         if run[i] == 1:

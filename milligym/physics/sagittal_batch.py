@@ -123,7 +123,7 @@ class SagittalBatchSimulator:
         self._ws = np.zeros((n, K.SG_NWS, K.SG_W))
         self._wm = np.zeros((n, K.SG_NWM, K.SG_NR, K.SG_W))
         self._we = np.zeros((n, K.SG_NFN, K.SG_W))
-        self._wc = np.zeros((n, K.SG_NFN + 3, K.SG_W), np.complex128)
+        self._wc = np.zeros((n, K.SG_NWC, K.SG_W), np.complex128)
         self._wi = np.zeros((n, K.SG_NWI, K.SG_W), np.int64)
         self._no_rec = np.zeros((0, K.SG_NREC))
         self._no_cyc = np.zeros((0, K.NCYC))
