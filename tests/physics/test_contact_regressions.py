@@ -5,7 +5,7 @@ import pytest
 
 from milligym.physics import BatchSimulator, LegMode, Robot, Surface, Terrain, get_robot
 from milligym.physics import kernels as K
-from milligym.physics.sagittal import split_symmetric
+from milligym.physics.sagittal import ContactPoint, LegModule, SagittalRobot, split_symmetric
 from milligym.physics.tables import PHASE_STICK, slip_phase
 
 
@@ -275,3 +275,49 @@ def test_a_foot_lifting_at_a_grazing_instant_does_not_touch_down_again_at_once(n
         stats = sim.advance(20.0, 160.0, 10.0 / calls, check=False)[0]
         assert sim.status[0] == K.OK, sim.error_message(0)
         assert stats[K.S_MAX_EVENTS_HALF] < 1000 and stats[K.S_KE_GAIN] == 0
+
+
+def test_a_flange_at_rest_on_low_friction_ground_does_not_chatter():
+    """Long-fuzz case (hypothesis seed 1): a one-module biped with flanges on mu = 0.05
+    ground at 1 Hz / 46 V hit the event cap (20,001 slip-stop / cone events in one half
+    period) - taken then for a Painleve-type indeterminacy of foot and flange; it was the
+    round-off dip of docs/model.md Sec. 8.3 (a contact whose event function sits at zero
+    re-triggered at once), and the shallow-dip rule ends it: 158 events in 0.125 s."""
+    robot = SagittalRobot(
+        name="fuzz seed 1",
+        mass_kg=0.00049,
+        modules=(
+            LegModule(
+                position_m=-0.000375048618483056,
+                depth_m=0.003,
+                modes=(
+                    LegMode(
+                        modal_mass_kg=0.0001469999999999999,
+                        stiffness_npm=4975.103552799647,
+                        damping_nspm=0.20325068095338675,
+                        gain_npv=0.0009269722097999994,
+                        direction=(0.17364817766693033, 0.8263518223330697),
+                    ),
+                    LegMode(
+                        modal_mass_kg=6.177773e-05,
+                        stiffness_npm=1115.3141885009325,
+                        damping_nspm=0.010527499964077,
+                        gain_npv=5.844047158949996e-05,
+                        direction=(0.9988665108354989, -0.04759930179441897),
+                    ),
+                ),
+            ),
+        ),
+        points=(
+            ContactPoint(position_m=(0.0055, -0.00268), role="flange"),
+            ContactPoint(position_m=(-0.0055, -0.00268), role="flange"),
+        ),
+        surface=Surface(cor=0.75, friction=0.05),
+        plastic_speed_mps=0.0001248430010087637,
+    )
+    terrain = Terrain(height_m=(0.0,), surfaces=(robot.surface,))
+    sim = BatchSimulator([robot], terrain, parallel=False, diagnostics=True)
+    stats = sim.advance(1.0, 46.0, 0.125, check=False)[0]
+    assert sim.status[0] == K.OK, sim.error_message(0)
+    assert stats[K.S_MAX_EVENTS_HALF] < 1000 and stats[K.S_KE_GAIN] == 0
+    assert stats[K.S_UNRESOLVED] == 0

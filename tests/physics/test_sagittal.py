@@ -351,3 +351,17 @@ def test_calibrated_hexapod_runs_under_the_top_speed_hops_near_1_mm_and_tumbles_
     assert tumble[1] == 1.0
     assert tumble[2] == 0.0 and table["hop_fraction"][0, 2] == 1.0
     assert 0.7e-3 < table["jump_m"][0, 2] < 1.3e-3
+
+
+def test_calibrated_quadruped_walks_at_low_voltage_between_hopping_and_running():
+    """quadruped_modules at 117 Hz / 10 V (benchmarks/walk_search.py's grid, realisations
+    1 and 2, 0.5 s transient, 1 s window): feet leave the ground, some foot is always on
+    it, never airborne - the paper's walk (Fig. 13a, "1-2 legs on ground at all times"),
+    if a weak one: a foot is up for 65 and 46 ms of the second."""
+    robot = get_robot("quadruped_modules")
+    f = float(np.geomspace(10.0, 400.0, 16)[10])  # 117.0 Hz
+    sim = BatchSimulator([robot.with_spread(1), robot.with_spread(2)], parallel=False)
+    sim.advance(f, 10.0, 0.5)
+    stats = sim.advance(f, 10.0, 1.0)
+    assert [gaits.gait_name(c) for c in gaits.classify(stats)] == ["walk", "walk"]
+    assert np.all(stats[:, K.S_FOOTUP_T] > 0.02)
