@@ -20,27 +20,19 @@ import sys
 
 import numpy as np
 
-from milligym.physics import BatchSimulator
+from milligym.physics import BatchSimulator, get_robot
 from milligym.physics import kernels as K
 from milligym.physics.gait import GAITS, WALK, classify
-from milligym.physics.module_families import (
-    HEXAPOD_MODULES_FIT,
-    QUADRUPED_MODULES_FIT,
-    sagittal_hexapod,
-    sagittal_quadruped,
-)
 
-FAMILIES = {
-    "hexapod_modules": (sagittal_hexapod, HEXAPOD_MODULES_FIT),
-    "quadruped_modules": (sagittal_quadruped, QUADRUPED_MODULES_FIT),
-}
+MULTI_MODULE_PRESETS = ("hexapod_modules", "quadruped_modules")
 FREQUENCIES_HZ = tuple(np.geomspace(10.0, 400.0, 16))
 VOLTAGES_V = (5.0, 10.0, 20.0, 40.0, 60.0)
 
 
 def search(robot: str, asymmetry: float) -> dict:
-    factory, fit = FAMILIES[robot]
-    base = factory(**{**fit, "module_asymmetry_sd": asymmetry}, name=f"{robot}[{asymmetry:g}]")
+    # the calibrated preset with only its module asymmetry replaced (the field the
+    # family's factory sets last; realisations draw the asymmetry from it)
+    base = get_robot(robot).replace(module_asymmetry_sd=asymmetry)
     robots, drives = [], []
     for f in FREQUENCIES_HZ:
         for v in VOLTAGES_V:
@@ -75,7 +67,7 @@ def search(robot: str, asymmetry: float) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--robot", choices=sorted(FAMILIES), default="hexapod_modules")
+    parser.add_argument("--robot", choices=MULTI_MODULE_PRESETS, default="hexapod_modules")
     parser.add_argument("--asymmetry", type=float, nargs="+", default=[0.023, 0.1, 0.2])
     args = parser.parse_args(argv)
     bad = [a for a in args.asymmetry if not 0.0 <= a <= 0.3]
