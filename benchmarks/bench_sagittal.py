@@ -3,12 +3,13 @@
 CPU (thread time, best of ``--repeats``) per simulated second after a transient, serial,
 exact integrator, at 2 / 20 / 200 Hz, printed as ratios measured in one run:
 
-    python benchmarks/bench_sagittal.py [--repeats 5] [--duration 2] [--baseline DIR]
+    python benchmarks/bench_sagittal.py [--repeats 5] [--duration 2] [--baseline DIR [--rounds 2]]
 
-``--baseline DIR`` also times the symmetric ``biped`` with the package found in ``DIR``
-(e.g. an exported copy of main) in a subprocess, to confirm that the symmetric kernel's
-cost did not change. The lazily built configuration tables are built in the untimed
-transient; their count and Python build time are reported separately.
+``--baseline DIR`` also times every robot with the package found in ``DIR`` (e.g. a
+``git worktree`` of an earlier commit), alternating with this tree for ``--rounds``
+rounds and keeping the lowest of each, and prints the speed-ups. The lazily built
+configuration tables are built in the untimed transient; their count and Python build
+time are reported separately.
 """
 
 from __future__ import annotations
@@ -84,31 +85,48 @@ def table_cost() -> tuple[int, float]:
     return built, seconds
 
 
+def lowest(rows: list[dict]) -> dict:
+    """Per drive, the lowest of several timing rounds."""
+    return {key: min(row[key] for row in rows) for key in rows[0]}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--duration", type=float, default=2.0, help="timed simulated s")
     parser.add_argument("--baseline", default=None, help="directory holding another milligym")
+    parser.add_argument(
+        "--rounds", type=int, default=2, help="with --baseline: alternating rounds (lowest kept)"
+    )
     args = parser.parse_args()
-    names = ("biped", "biped_modules", "hexapod_modules")
-    cost = {name: time_robot(name, args.repeats, args.duration) for name in names}
+    names = ("biped", "biped_modules", "quadruped_modules", "hexapod_modules")
+    rounds = max(args.rounds, 1) if args.baseline else 1
+    runs: dict[str, list[dict]] = {name: [] for name in names}
+    base_runs: dict[str, list[dict]] = {name: [] for name in names}
+    for _ in range(rounds):
+        for name in names:
+            if args.baseline:
+                base_runs[name].append(time_robot(name, args.repeats, args.duration, args.baseline))
+            runs[name].append(time_robot(name, args.repeats, args.duration))
+    cost = {name: lowest(runs[name]) for name in names}
     print("CPU per simulated second (us), exact integrator, serial, after the transient")
-    print(f"{'drive':>14s} " + " ".join(f"{n:>16s}" for n in names) + "   hexapod/biped  bar")
+    print(f"{'drive':>14s} " + " ".join(f"{n:>17s}" for n in names) + "   hexapod/biped  bar")
     for f, v in DRIVES:
         key = f"{f:g}"
-        row = " ".join(f"{cost[n][key]:16.0f}" for n in names)
+        row = " ".join(f"{cost[n][key]:17.0f}" for n in names)
         ratio = cost["hexapod_modules"][key] / cost["biped"][key]
         bar = "ok" if ratio <= 3.0 else "OVER 3x"
         print(f"{f:6g} Hz/{v:3g} V {row}   {ratio:12.2f}x  {bar}")
     if args.baseline:
-        base = time_robot("biped", args.repeats, args.duration, args.baseline)
-        print("symmetric biped: this tree vs baseline (ratio; bar 1.3x)")
-        for f, v in DRIVES:
-            key = f"{f:g}"
-            print(
-                f"{f:6g} Hz/{v:3g} V {cost['biped'][key]:10.0f} us vs {base[key]:10.0f} us"
-                f"  {cost['biped'][key] / base[key]:.2f}x"
-            )
+        print(f"this tree vs baseline {args.baseline} ({rounds} alternating rounds, lowest kept):")
+        for name in names:
+            base = lowest(base_runs[name])
+            cells = [
+                f"{f:g} Hz {base[f'{f:g}']:7.0f} -> {cost[name][f'{f:g}']:7.0f} us "
+                f"({base[f'{f:g}'] / cost[name][f'{f:g}']:.2f}x)"
+                for f, _ in DRIVES
+            ]
+            print(f"  {name:17s} " + "   ".join(cells))
     built, seconds = table_cost()
     print(
         f"configuration tables built in 3 x 1 s of a spread hexapod_modules: {built} "

@@ -6,13 +6,16 @@ machine code, which the ``report`` step disassembles (``objdump``) to tell how m
 samples sit on ``push`` instructions, i.e. on marshalling the arguments of calls
 between jitted functions (numba passes every array as its unpacked struct). Usage::
 
-    NUMBA_DISABLE_CACHE=1 perf record -o /tmp/k.data \\
+    NUMBA_CACHE_DIR=$(mktemp -d) perf record -o /tmp/k.data \\
         python benchmarks/perf_kernel.py run table2 20 160 3000 --code /tmp/k.code
     python benchmarks/perf_kernel.py report /tmp/k.data --code /tmp/k.code
 
 ``run`` advances one lane of ``robot`` at ``f`` Hz and ``V`` volts for ``n`` calls of
-10 s each (``NUMBA_DISABLE_CACHE=1``: only freshly compiled code has the symbol
-table); ``report`` prints the kernel's samples (jitted code and libm) per function.
+10 s each (a leg-module robot such as ``hexapod_modules`` runs the sagittal kernel). An
+empty ``NUMBA_CACHE_DIR`` makes numba compile afresh: only freshly compiled code has the
+function table (code loaded from the on-disk cache lists no functions, and every sample
+would be unattributed). ``report`` prints the kernel's samples (jitted code and libm)
+per function.
 """
 
 from __future__ import annotations
@@ -31,10 +34,13 @@ import tempfile
 def run(robot: str, f: float, v: float, n: int, code_path: str) -> None:
     from milligym.physics import BatchSimulator, get_robot
     from milligym.physics import kernels as K
+    from milligym.physics.sagittal import SagittalRobot
 
-    b = BatchSimulator([get_robot(robot)], parallel=False)
+    model = get_robot(robot)
+    b = BatchSimulator([model], parallel=False)
     b.advance(f, v, 1.0, check_inputs=False)
-    lib = K.advance_serial.overloads[K.advance_serial.signatures[0]].library
+    entry = K.sag_advance_serial if isinstance(model, SagittalRobot) else K.advance_serial
+    lib = entry.overloads[entry.signatures[0]].library
     found = []
     for fn in lib._final_module.functions:
         if fn.is_declaration:

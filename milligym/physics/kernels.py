@@ -2135,7 +2135,7 @@ SG_NREC = 9 + 2 * 4
 
 # workspace rows ws (NWS, SG_W)
 SW_Q0, SW_QD0, SW_Z0, SW_B, SW_WEQ, SW_P0, SW_P1, SW_P2, SW_Z, SW_ZD = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9
-SW_RHO, SW_AF, SW_ACC, SW_LAM, SW_ACCD, SW_LAMD, SW_T1, SW_T2, SW_MAG, SW_ABSL = (
+SW_RHO, SW_AF, SW_ACC, SW_LAM, SW_ACCD, SW_LAMD, SW_T1, SW_T2, SW_MAG = (
     10,
     11,
     12,
@@ -2145,8 +2145,7 @@ SW_RHO, SW_AF, SW_ACC, SW_LAM, SW_ACCD, SW_LAMD, SW_T1, SW_T2, SW_MAG, SW_ABSL =
     16,
     17,
     18,
-    19,
-)
+)  # row 19 is free (|lambda_j| moved into the slot tables, tb.cabsl)
 SW_ZD0, SW_K1, SW_K2, SW_K3, SW_K4, SW_ST, SW_SN, SW_S0, SW_EVP, SW_EVT = (
     20,
     21,
@@ -2999,7 +2998,7 @@ def _sg_impact(tb, r, code, imask, q, qd, exact, ground, ws, wm, wi, stats, i):
     return new
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _sg_slot(tb, r, code):
     for s in range(tb.cn[r]):
         if tb.ccode[r, s] == code:
@@ -3007,7 +3006,7 @@ def _sg_slot(tb, r, code):
     return -1
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _sg_piece_setup(tb, r, s, q, qd, vcmd, ws, wc):
     """Reduced initial state z0, input b, polynomial part p0/p1/p2 and modal amplitudes."""
     nq = tb.si[r, SI_NQ]
@@ -3123,7 +3122,7 @@ def _sg_q_from_z(tb, r, s, rr, nq, z, zd, rho, q, qd):
         qd[k] = accd
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _sg_event_list(tb, r, code, mu, wi):
     """Event functions of configuration ``code``: kinds and contacts into wi."""
     nfn = 0
@@ -3158,7 +3157,7 @@ def _sg_event_list(tb, r, code, mu, wi):
     return nfn
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _sg_force_row(tb, r, s, c, direction):
     """Row of the configuration's force map for contact c (direction 0 y, 1 z), or -1."""
     for a in range(tb.cint[r, s, CI_NROW]):
@@ -3167,16 +3166,36 @@ def _sg_force_row(tb, r, s, c, direction):
     return -1
 
 
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _sg_force_constant(tb, r, s, row, rr, nq, vcmd, rho):
+    """Constant of force row ``row``: Lrho . rho + l0 + l1 V (N)."""
+    const = tb.cL[r, s, row, CL_L0] + tb.cL[r, s, row, CL_L1] * vcmd
+    for jj in range(nq - rr):
+        const += tb.cL[r, s, row, CL_RHO + jj] * rho[jj]
+    return const
+
+
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _sg_force_functional(tb, r, s, row, rr, dd, nq, vcmd, rho, scale, out, add):
     """out[:dd] (+)= scale * Lz[row]; returns scale * (Lrho . rho + l0 + l1 V)."""
     for d in range(dd):
         v = scale * tb.cL[r, s, row, d]
         out[d] = out[d] + v if add else v
-    const = tb.cL[r, s, row, CL_L0] + tb.cL[r, s, row, CL_L1] * vcmd
-    for jj in range(nq - rr):
-        const += tb.cL[r, s, row, CL_RHO + jj] * rho[jj]
-    return scale * const
+    return scale * _sg_force_constant(tb, r, s, row, rr, nq, vcmd, rho)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _sg_coord_constant(tb, r, s, rr, nq, weights, rho):
+    """Constant of the functional of sum_k weights[k] Q_k: its part in the frozen rho."""
+    u_mat = tb.cU[r, s]
+    const = 0.0
+    for k in range(nq):
+        wk = weights[k]
+        if wk == 0.0:
+            continue
+        for jj in range(nq - rr):
+            const += wk * u_mat[k, rr + jj] * rho[jj]
+    return const
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -3185,66 +3204,92 @@ def _sg_coord_functional(tb, r, s, rr, dd, nq, weights, rho, rate, out):
     u_mat = tb.cU[r, s]
     for d in range(dd):
         out[d] = 0.0
-    const = 0.0
     for k in range(nq):
         wk = weights[k]
         if wk == 0.0:
             continue
         for kk in range(rr):
             out[(rr + kk) if rate else kk] += wk * u_mat[k, kk]
-        if not rate:
-            for jj in range(nq - rr):
-                const += wk * u_mat[k, rr + jj] * rho[jj]
-    return const
+    if rate:
+        return 0.0
+    return _sg_coord_constant(tb, r, s, rr, nq, weights, rho)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _sg_event_weights(tb, r, s, kind, c, nq, wrow):
+    """wrow[:nq] = the coordinate weights of a geometric event function (touchdown: the
+    contact's height, slip stop: its signed slip velocity, tumble: -c theta)."""
+    if kind == SE_TOUCH:
+        for j in range(nq):
+            wrow[j] = tb.cg[r, c, CG_GZ + j]
+    elif kind == SE_SLIPSTOP:
+        sg = 1.0 if _sg_cmode(tb.ccode[r, s], c) == CM_SLIP_P else -1.0
+        for j in range(nq):
+            wrow[j] = sg * tb.cg[r, c, CG_GY + j]
+    else:
+        for j in range(nq):
+            wrow[j] = 0.0
+        wrow[2] = -float(c)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _sg_event_functionals(tb, r, s, rr, dd, nfn, mu, ground, vcmd, ws, we, wi):
-    """Every event function as F = const + l . z(t); the constant goes to WE_C0."""
+def _sg_event_rows(tb, r, s, nfn, mu, ws, wi, rows):
+    """rows[k, :dd] = event function k of slot s as a functional l . z(t) (its part that
+    does not depend on the state: built once per slot, sag_fill_slot_events)."""
+    nq = tb.si[r, SI_NQ]
+    rr = tb.cint[r, s, CI_R]
+    dd = tb.cint[r, s, CI_D]
+    rho = ws[SW_RHO]
+    wrow = ws[SW_T3]
+    for k in range(nfn):
+        kind = wi[WI_KIND, k]
+        c = wi[WI_CON, k]
+        row = rows[k]
+        if kind == SE_TOUCH or kind == SE_SLIPSTOP or kind == SE_TUMBLE:
+            _sg_event_weights(tb, r, s, kind, c, nq, wrow)
+            _sg_coord_functional(tb, r, s, rr, dd, nq, wrow, rho, kind == SE_SLIPSTOP, row)
+        else:
+            rz = _sg_force_row(tb, r, s, c, 1)
+            _sg_force_functional(tb, r, s, rz, rr, dd, nq, 0.0, rho, 1.0, row, False)
+            if kind == SE_CONE_POS or kind == SE_CONE_NEG:
+                ry = _sg_force_row(tb, r, s, c, 0)
+                for d in range(dd):
+                    row[d] *= mu
+                sg = -1.0 if kind == SE_CONE_POS else 1.0
+                _sg_force_functional(tb, r, s, ry, rr, dd, nq, 0.0, rho, sg, row, True)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _sg_event_constants(tb, r, s, rr, nfn, mu, ground, vcmd, ws, we, wi):
+    """Every event function's constant (its part in the frozen rho, the command and the
+    ground height) into WE_C0; the rows over z are the slot's (tb.cevr)."""
     nq = tb.si[r, SI_NQ]
     rho = ws[SW_RHO]
     wrow = ws[SW_T3]
     for k in range(nfn):
         kind = wi[WI_KIND, k]
         c = wi[WI_CON, k]
-        row = we[k]
         const = 0.0
         if kind == SE_TOUCH:
-            for j in range(nq):
-                wrow[j] = tb.cg[r, c, CG_GZ + j]
-            const = (
-                tb.cg[r, c, CG_AZ]
-                - ground
-                + _sg_coord_functional(tb, r, s, rr, dd, nq, wrow, rho, False, row)
-            )
-        elif kind == SE_SLIPSTOP:
-            sg = 1.0 if _sg_cmode(tb.ccode[r, s], c) == CM_SLIP_P else -1.0
-            for j in range(nq):
-                wrow[j] = sg * tb.cg[r, c, CG_GY + j]
-            const = _sg_coord_functional(tb, r, s, rr, dd, nq, wrow, rho, True, row)
+            _sg_event_weights(tb, r, s, kind, c, nq, wrow)
+            const = tb.cg[r, c, CG_AZ] - ground + _sg_coord_constant(tb, r, s, rr, nq, wrow, rho)
         elif kind == SE_TUMBLE:
-            for j in range(nq):
-                wrow[j] = 0.0
-            wrow[2] = -float(c)
-            const = tb.sf[r, SS_TUMBLE] + _sg_coord_functional(
-                tb, r, s, rr, dd, nq, wrow, rho, False, row
-            )
-        else:
+            _sg_event_weights(tb, r, s, kind, c, nq, wrow)
+            const = tb.sf[r, SS_TUMBLE] + _sg_coord_constant(tb, r, s, rr, nq, wrow, rho)
+        elif kind != SE_SLIPSTOP:
             rz = _sg_force_row(tb, r, s, c, 1)
-            const = _sg_force_functional(tb, r, s, rz, rr, dd, nq, vcmd, rho, 1.0, row, False)
+            const = 1.0 * _sg_force_constant(tb, r, s, rz, rr, nq, vcmd, rho)
             if kind == SE_CONE_POS or kind == SE_CONE_NEG:
                 ry = _sg_force_row(tb, r, s, c, 0)
-                for d in range(dd):
-                    row[d] *= mu
                 const *= mu
                 sg = -1.0 if kind == SE_CONE_POS else 1.0
-                const += _sg_force_functional(tb, r, s, ry, rr, dd, nq, vcmd, rho, sg, row, True)
-        row[WE_C0] = const
+                const += sg * _sg_force_constant(tb, r, s, ry, rr, nq, vcmd, rho)
+        we[k, WE_C0] = const
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _sg_functional_coefs(tb, r, s, dd, nt, row, const, ws, wc, out):
-    """Exponential-polynomial form (c0, c1, c2; out = C_j) of const + row . z(t)."""
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _sg_poly_coefs(dd, row, const, ws):
+    """Polynomial part (c0, c1, c2) of const + row . z(t)."""
     p0 = ws[SW_P0]
     p1 = ws[SW_P1]
     p2 = ws[SW_P2]
@@ -3255,29 +3300,67 @@ def _sg_functional_coefs(tb, r, s, dd, nt, row, const, ws, wc, out):
         c0 += row[d] * p0[d]
         c1 += row[d] * p1[d]
         c2 += row[d] * p2[d]
-    amp = wc[0]
-    for j in range(nt):
-        proj = 0.0 + 0.0j
-        for d in range(dd):
-            proj += row[d] * tb.cvec[r, s, d, j]
-        out[j] = proj * amp[j]
     return c0, c1, c2
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_modal_projection(tb, r, s, dd, nt, row, out):
+    """out[j] = row . vec_j: the functional's weight on modal term j of slot s."""
+    for j in range(nt):
+        proj = 0.0 + 0.0j
+        for d in range(dd):
+            proj += row[d] * tb.cvec[r, s, d, j]
+        out[j] = proj
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _sg_functional_coefs(tb, r, s, dd, nt, row, const, ws, wc, out):
+    """Exponential-polynomial form (c0, c1, c2; out = C_j) of const + row . z(t)."""
+    c0, c1, c2 = _sg_poly_coefs(dd, row, const, ws)
+    _sg_modal_projection(tb, r, s, dd, nt, row, out)
+    amp = wc[0]
+    for j in range(nt):
+        out[j] = out[j] * amp[j]
+    return c0, c1, c2
+
+
+@njit(cache=True, error_model="numpy")
+def sag_fill_slot_events(tb, r, s):
+    """Fill slot s of table r's event rows (tb.cevr), their modal projections (tb.cevp)
+    and |lambda_j| (tb.cabsl, the scalar abs the searches used to take per piece): what
+    the piece loop needs of its event functions that does not depend on the state."""
+    ws = np.zeros((SG_NWS, SG_W))
+    wi = np.zeros((SG_NWI, SG_W), np.int64)
+    nfn = _sg_event_list(tb, r, tb.ccode[r, s], tb.sf[r, SS_MU], wi)
+    _sg_event_rows(tb, r, s, nfn, tb.sf[r, SS_MU], ws, wi, tb.cevr[r, s])
+    dd = tb.cint[r, s, CI_D]
+    nt = tb.cint[r, s, CI_NT]
+    for k in range(nfn):
+        _sg_modal_projection(tb, r, s, dd, nt, tb.cevr[r, s, k], tb.cevp[r, s, k])
+    for j in range(nt):
+        tb.cabsl[r, s, j] = abs(tb.clam[r, s, j])
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _sg_event_coefs(tb, r, s, dd, nt, nfn, ws, we, wc, wi):
     """Event coefficients with F(0) and F'(0) made exactly the directly computed values.
 
     A contact gap within 1e-9 of the standing height of zero, or a slip velocity within
     1e-12 of its terms' scale, starts at exactly 0 (the symmetric kernel's "c0 = -A" rule):
     the root search then decides by the derivatives, so round-off left by a rebound, a
-    lift-off or a slip start cannot fire a spurious event."""
+    lift-off or a slip start cannot fire a spurious event. The rows and their modal
+    projections are the slot's (tb.cevr, tb.cevp); the constants are in WE_C0."""
     z0 = ws[SW_Z0]
     zd0 = ws[SW_ZD0]
+    amp = wc[0]
     for k in range(nfn):
-        row = we[k]
-        const = row[WE_C0]
-        _, _, c2 = _sg_functional_coefs(tb, r, s, dd, nt, row, const, ws, wc, wc[1 + k])
+        row = tb.cevr[r, s, k]
+        const = we[k, WE_C0]
+        _, _, c2 = _sg_poly_coefs(dd, row, const, ws)
+        proj = tb.cevp[r, s, k]
+        coef = wc[1 + k]
+        for j in range(nt):
+            coef[j] = proj[j] * amp[j]
         direct0 = const
         direct1 = 0.0
         mag = 0.0
@@ -3293,13 +3376,13 @@ def _sg_event_coefs(tb, r, s, dd, nt, nfn, ws, we, wc, wi):
         val0 = 0.0
         der0 = 0.0
         for j in range(nt):
-            cj = wc[1 + k, j]
+            cj = coef[j]
             wt = tb.cwt[r, s, j]
             val0 += wt * cj.real
             der0 += wt * (cj * tb.clam[r, s, j]).real
-        row[WE_C0] = direct0 - val0
-        row[WE_C1] = direct1 - der0
-        row[WE_C2] = c2
+        we[k, WE_C0] = direct0 - val0
+        we[k, WE_C1] = direct1 - der0
+        we[k, WE_C2] = c2
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -3553,8 +3636,6 @@ def _sg_sup(tb, r, s, dd, nt, row, const, sign, length, best, ws, wc):
         d0 += wt_row[j] * wc[k0 + 1, j].real
     t = 0.0
     rising = d0 > 0.0
-    for j in range(nt):
-        ws[SW_ABSL, j] = abs(lam_row[j])
     for _ in range(32):
         sg = 1.0 if rising else -1.0
         if not rising:
@@ -3571,7 +3652,7 @@ def _sg_sup(tb, r, s, dd, nt, row, const, sign, length, best, ws, wc):
             nt,
             length,
             ws[SW_MAG],
-            ws[SW_ABSL],
+            tb.cabsl[r, s],
             t,
             lam_row[:0],
             False,
@@ -3919,10 +4000,8 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                 ix[i, IS_NEED] = code
                 return SG_NEED_CONFIG
             rr, dd, nt = _sg_piece_setup(tb, r, s, q, qd, vcmd, ws, wc)
-            _sg_event_functionals(tb, r, s, rr, dd, nfn, mu, ground, vcmd, ws, we, wi)
+            _sg_event_constants(tb, r, s, rr, nfn, mu, ground, vcmd, ws, we, wi)
             _sg_event_coefs(tb, r, s, dd, nt, nfn, ws, we, wc, wi)
-            for j in range(nt):
-                ws[SW_ABSL, j] = abs(tb.clam[r, s, j])
             ez_search = wc[SWC_ROOT_EXP]
             ez_event = wc[SWC_EVENT_EXP]
             for k in range(nfn):
@@ -3937,7 +4016,7 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                     nt,
                     t_event,
                     ws[SW_MAG],
-                    ws[SW_ABSL],
+                    tb.cabsl[r, s],
                     t_begin,
                     ez_search,
                     True,

@@ -51,6 +51,26 @@ class SagArrays(NamedTuple):
     cvec: np.ndarray  # (R, S, DM, DM) complex
     cvinv: np.ndarray  # (R, S, DM, DM) complex
     cwt: np.ndarray  # (R, S, DM)
+    cevr: np.ndarray  # (R, S, NFN, DM) event function k's row over z (the slot's event list)
+    cevp: np.ndarray  # (R, S, NFN, DM) complex: its modal projections row . vec_j
+    cabsl: np.ndarray  # (R, S, DM) |lambda_j|
+
+
+_SLOT_ARRAYS = (  # per-slot arrays, zeroed before a slot is built
+    "cU",
+    "cA",
+    "cAD",
+    "cPN",
+    "cB",
+    "cL",
+    "clam",
+    "cvec",
+    "cvinv",
+    "cwt",
+    "cevr",
+    "cevp",
+    "cabsl",
+)
 
 
 def _allocate(n_tables: int, n_slots: int) -> SagArrays:
@@ -75,6 +95,9 @@ def _allocate(n_tables: int, n_slots: int) -> SagArrays:
         cvec=np.zeros((r, s, DM, DM), np.complex128),
         cvinv=np.zeros((r, s, DM, DM), np.complex128),
         cwt=np.zeros((r, s, DM)),
+        cevr=np.zeros((r, s, K.SG_NFN, DM)),
+        cevp=np.zeros((r, s, K.SG_NFN, DM), np.complex128),
+        cabsl=np.zeros((r, s, DM)),
     )
 
 
@@ -513,7 +536,7 @@ class SagittalTables:
         a.cint[r, s, K.CI_NROW] = nrow
         a.cint[r, s, K.CI_ROWC : K.CI_ROWC + nrow] = cfg["row_c"]
         a.cint[r, s, K.CI_ROWD : K.CI_ROWD + nrow] = cfg["row_d"]
-        for name in ("cU", "cA", "cAD", "cPN", "cB", "cL", "clam", "cvec", "cvinv", "cwt"):
+        for name in _SLOT_ARRAYS:
             getattr(a, name)[r, s] = 0
         a.cU[r, s, :nq, :nq] = cfg["u"]
         a.cA[r, s, :dd, :dd] = cfg["a"]
@@ -531,5 +554,6 @@ class SagittalTables:
         a.cvec[r, s, :dd, :nt] = cfg["vec"]
         a.cvinv[r, s, :nt, :dd] = cfg["vinv"]
         a.cwt[r, s, :nt] = cfg["wt"]
+        K.sag_fill_slot_events(a, r, s)
         a.cn[r] = n + 1
         self.n_built += 1
