@@ -23,6 +23,7 @@ import numpy as np
 
 from milligym import _checks as check
 from milligym.physics import kernels as K
+from milligym.physics.jit import first_call_notice
 from milligym.physics.sagittal import SagittalRobot
 from milligym.physics.sagittal_tables import SagittalTables, config_code
 from milligym.physics.status import STATUS_TEXT, SimulationError, check_drive
@@ -254,26 +255,27 @@ class SagittalBatchSimulator:
         run = np.ones(n, np.int64)
         self.ix[:, K.IS_STARTED] = 0
         while True:
-            kernel(
-                self._tables.arrays,
-                self.x,
-                self.ix,
-                run,
-                f,
-                v,
-                dt,
-                self.stats,
-                self.status,
-                self._no_rec if record is None else record,
-                self._no_cyc if cycles is None else cycles,
-                self._no_log if events is None else events,
-                opts,
-                self._ws,
-                self._wm,
-                self._we,
-                self._wc,
-                self._wi,
-            )
+            with first_call_notice(kernel.__name__):
+                kernel(
+                    self._tables.arrays,
+                    self.x,
+                    self.ix,
+                    run,
+                    f,
+                    v,
+                    dt,
+                    self.stats,
+                    self.status,
+                    self._no_rec if record is None else record,
+                    self._no_cyc if cycles is None else cycles,
+                    self._no_log if events is None else events,
+                    opts,
+                    self._ws,
+                    self._wm,
+                    self._we,
+                    self._wc,
+                    self._wi,
+                )
             need = self.status == K.SG_NEED_CONFIG
             if not np.any(need):
                 break

@@ -20,6 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from milligym.physics import kernels as K
+from milligym.physics.jit import first_call_notice
 from milligym.physics.sagittal import SagittalRobot
 from milligym.physics.terrain import Surface
 
@@ -554,6 +555,7 @@ class SagittalTables:
         a.cvec[r, s, :dd, :nt] = cfg["vec"]
         a.cvinv[r, s, :nt, :dd] = cfg["vinv"]
         a.cwt[r, s, :nt] = cfg["wt"]
-        K.sag_fill_slot_events(a, r, s)
+        with first_call_notice("sag_fill_slot_events"):
+            K.sag_fill_slot_events(a, r, s)
         a.cn[r] = n + 1
         self.n_built += 1

@@ -365,3 +365,21 @@ def test_calibrated_quadruped_walks_at_low_voltage_between_hopping_and_running()
     stats = sim.advance(f, 10.0, 1.0)
     assert [gaits.gait_name(c) for c in gaits.classify(stats)] == ["walk", "walk"]
     assert np.all(stats[:, K.S_FOOTUP_T] > 0.02)
+
+
+def test_the_first_call_of_the_sagittal_kernels_says_it_is_compiling(monkeypatch):
+    import contextlib
+
+    from milligym.physics import sagittal_batch, sagittal_tables
+
+    names = []
+
+    @contextlib.contextmanager
+    def noted(name, *args, **kwargs):
+        names.append(name)
+        yield
+
+    monkeypatch.setattr(sagittal_batch, "first_call_notice", noted)
+    monkeypatch.setattr(sagittal_tables, "first_call_notice", noted)
+    BatchSimulator([get_robot("biped_modules")], parallel=False).advance(20.0, 100.0, 0.05)
+    assert "sag_advance_serial" in names and "sag_fill_slot_events" in names
