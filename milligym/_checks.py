@@ -16,6 +16,8 @@ import numpy as np
 
 def real_number(name: str, value: object) -> float:
     """Return ``value`` as a float, or raise if it is not a finite real number."""
+    if type(value) is float and math.isfinite(value):
+        return value  # the common case, without the ABC isinstance checks below
     if isinstance(value, bool) or not isinstance(value, (Real, np.floating, np.integer)):
         raise TypeError(f"{name} must be a real number, got {value!r} ({type(value).__name__})")
     as_float = float(value)
@@ -83,6 +85,8 @@ def choice(name: str, value: object, allowed: Iterable[str]) -> str:
 
 def integer(name: str, value: object, low: int | None = None, high: int | None = None) -> int:
     """An integer inside optional bounds (bool is refused)."""
+    if type(value) is int and (low is None or value >= low) and (high is None or value <= high):
+        return value  # the common case
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise TypeError(f"{name} must be an integer, got {value!r} ({type(value).__name__})")
     as_int = int(value)

@@ -216,11 +216,14 @@ def _compute_lane(tables: LaneTables, lane: int, robot: Robot, surfaces: Sequenc
                 (slip_phase(s_idx, sign), slip_mass, a_vec, f"slip{sign:+d} on {surface.name}")
             )
 
-    for p, mass_matrix, load, label in phases:
-        minv = np.linalg.inv(mass_matrix)
-        a_mat = np.zeros((d, d))
-        b0 = np.zeros(d)
-        b1 = np.zeros(d)
+    # Every phase's state matrix first: the linear algebra then runs once over the stack of
+    # phases (numpy's stacked inv / eig / cond apply the same LAPACK routine to each matrix,
+    # so the tables are the same bits as phase by phase, at a fraction of the call cost).
+    mass_inv = np.linalg.inv(np.stack([mass_matrix for _, mass_matrix, _, _ in phases]))
+    a_all = np.zeros((len(phases), d, d))
+    b0_all = np.zeros((len(phases), d))
+    b1_all = np.zeros((len(phases), d))
+    for (_, _, load, _), minv, a_mat, b0, b1 in zip(phases, mass_inv, a_all, b0_all, b1_all):
         a_mat[:n, n : 2 * n] = np.eye(n)
         a_mat[n : 2 * n, :n] = -minv @ np.diag(k)
         a_mat[n : 2 * n, n : 2 * n] = -minv @ np.diag(b)
@@ -231,8 +234,10 @@ def _compute_lane(tables: LaneTables, lane: int, robot: Robot, surfaces: Sequenc
             b1[2 * n] = 1.0 / tau
         else:
             b1[n : 2 * n] = minv @ kappa
-        a_inv = np.linalg.inv(a_mat)
-        lam, vec = np.linalg.eig(a_mat)
+    lam_all, vec_all = np.linalg.eig(a_all)
+    cond_all = np.linalg.cond(vec_all)
+    keep_all = []
+    for (p, _, _, label), lam, cond in zip(phases, lam_all, cond_all):
         # flight and stick are passive (damped) systems; slip may flutter (friction can
         # feed energy into the modes), which the kernels handle, so only those two
         # must be stable
@@ -243,20 +248,24 @@ def _compute_lane(tables: LaneTables, lane: int, robot: Robot, surfaces: Sequenc
                 f"robot {robot.name!r}: {label} dynamics are unstable (eigenvalue "
                 f"{lam[np.argmax(lam.real)]:.4g} 1/s); check damping and friction"
             )
-        cond = np.linalg.cond(vec)
         if not np.isfinite(cond) or cond > 1e9:
             raise ValueError(
                 f"robot {robot.name!r}: {label} dynamics are (nearly) defective "
                 f"(eigenvector condition number {cond:.3g}); a damping ratio or actuator "
                 "time constant coincides with a critical value, perturb it slightly"
             )
-        vinv = np.linalg.inv(vec)
         keep = [j for j in range(d) if lam[j].imag >= 0.0]
         n_pairs = sum(1 for j in keep if lam[j].imag > 0.0)
         if n_pairs != sum(1 for j in range(d) if lam[j].imag < 0.0):
             raise ValueError(
                 f"robot {robot.name!r}: {label} eigenvalues are not in conjugate pairs"
             )
+        keep_all.append(keep)
+    a_inv_all = np.linalg.inv(a_all)
+    vinv_all = np.linalg.inv(vec_all)
+    for (p, _, _, _), a_mat, b0, b1, a_inv, lam, vec, vinv, keep in zip(
+        phases, a_all, b0_all, b1_all, a_inv_all, lam_all, vec_all, vinv_all, keep_all
+    ):
         ph = t.phases[lane, p]
         ph[K.PH_A : K.PH_A + d, :d] = a_mat
         ph[K.PH_B0, :d] = b0
