@@ -3278,7 +3278,7 @@ def _sg_event_constants(tb, r, s, rr, nfn, mu, ground, vcmd, ws, we, wi):
             const = tb.sf[r, SS_TUMBLE] + _sg_coord_constant(tb, r, s, rr, nq, wrow, rho)
         elif kind != SE_SLIPSTOP:
             rz = _sg_force_row(tb, r, s, c, 1)
-            const = 1.0 * _sg_force_constant(tb, r, s, rz, rr, nq, vcmd, rho)
+            const = _sg_force_constant(tb, r, s, rz, rr, nq, vcmd, rho)
             if kind == SE_CONE_POS or kind == SE_CONE_NEG:
                 ry = _sg_force_row(tb, r, s, c, 0)
                 const *= mu
