@@ -2118,6 +2118,9 @@ IS_ROBOT, IS_CODE, IS_NEED, IS_TUMBLED, IS_STARTED = 0, 1, 2, 3, 4
 SG_NI = 5
 
 SG_NEED_CONFIG = 6  # status: a configuration table is missing (Python fills it, resumes)
+# a stalled event sequence: this many events, each within _SG_BURST_S (s) of the burst's first
+_SG_BURST_EVENTS = 200
+_SG_BURST_S = 1e-9
 _SG_TUMBLE = -7  # internal: the lane tumbled during this piece
 _SG_UNRESOLVED = -8  # internal: no consistent configuration at an instant (kept, counted)
 
@@ -3870,8 +3873,12 @@ def _sg_settle(tb, r, x, ix, i, code_old, tmask, vcmd, exact, ws, wm, wi, stats,
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _sg_apply_event(tb, x, ix, i, kind, c, ev_mask, vcmd, exact, ws, wm, wi, stats):
-    """Apply an event at the current instant; returns a status (or _SG_TUMBLE)."""
+def _sg_apply_event(tb, x, ix, i, kind, c, ev_mask, vcmd, exact, ws, wm, wi, stats, stalled):
+    """Apply an event at the current instant; returns a status (or _SG_TUMBLE). With
+    ``stalled`` (the event sequence has stalled, see _sg_run_interval) a slip stop's resolve
+    also takes the open contacts that touch (gap within 1e-9 of the standing height): a
+    foot grazing beside a sticking one then closes with it instead of re-landing on it at
+    round-off speed after every slip stop (docs/model_sagittal.md Sec. 11)."""
     r = ix[i, IS_ROBOT]
     nq = tb.si[r, SI_NQ]
     q = x[i, XS_Q : XS_Q + nq]
@@ -3901,6 +3908,7 @@ def _sg_apply_event(tb, x, ix, i, kind, c, ev_mask, vcmd, exact, ws, wm, wi, sta
         ix[i, IS_CODE] = new
         tmask = _sg_active_mask(tb, r, new) | _sg_active_mask(tb, r, code) | imask
         return _sg_settle(tb, r, x, ix, i, new, tmask, vcmd, exact, ws, wm, wi, stats, SE_NONE, 0)
+    tmask = _sg_active_mask(tb, r, code)
     if kind == SE_SLIPSTOP:
         for cc in range(tb.si[r, SI_C]):
             if (ev_mask >> cc) & 1:
@@ -3908,6 +3916,15 @@ def _sg_apply_event(tb, x, ix, i, kind, c, ev_mask, vcmd, exact, ws, wm, wi, sta
         ix[i, IS_CODE] = code
         if not _sg_project(tb, r, code, q, qd, exact, mu, ws, wm, wi, stats, i):
             return ERR_CONSISTENCY
+        tmask = _sg_active_mask(tb, r, code)
+        if stalled:
+            gtol = 1e-9 * tb.sf[r, SS_LSCALE]
+            for cc in range(tb.si[r, SI_C]):
+                if _sg_cmode(code, cc) != CM_OFF or tb.cgi[r, cc, 1] == RO_CORNER:
+                    continue
+                _, pz, _, _, _, _ = _sg_point(tb, r, cc, q, qd, exact, ws[SW_T2], ws[SW_T3])
+                if pz - ground <= gtol:
+                    tmask |= 1 << cc
     return _sg_settle(
         tb,
         r,
@@ -3915,7 +3932,7 @@ def _sg_apply_event(tb, x, ix, i, kind, c, ev_mask, vcmd, exact, ws, wm, wi, sta
         ix,
         i,
         code,
-        _sg_active_mask(tb, r, code),
+        tmask,
         vcmd,
         exact,
         ws,
@@ -3979,6 +3996,8 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
     n_events = 0
     last_event_t = -1.0
     same_instant = 0
+    burst_t0 = -1.0
+    burst_n = 0
     while True:
         t_now = x[i, XS_T]
         horizon = t_stop - t_now
@@ -4257,8 +4276,28 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
             stats[i, S_MAX_EVENTS_HALF] = n_events
         if n_events > max_events:
             return ERR_EVENT_CAP
+        # a stalled event sequence (Zeno-like chatter: _SG_BURST_EVENTS events within
+        # _SG_BURST_S) resolves its slip stops with the touching feet included
+        if t_abs - burst_t0 <= _SG_BURST_S:
+            burst_n += 1
+        else:
+            burst_t0 = t_abs
+            burst_n = 0
         status = _sg_apply_event(
-            tb, x, ix, i, kind, ev_c, ev_mask, vcmd, exact_kin, ws, wm, wi, stats
+            tb,
+            x,
+            ix,
+            i,
+            kind,
+            ev_c,
+            ev_mask,
+            vcmd,
+            exact_kin,
+            ws,
+            wm,
+            wi,
+            stats,
+            burst_n >= _SG_BURST_EVENTS,
         )
         row = int(stats[i, S_EVLOG])
         if row < evlog.shape[0]:

@@ -321,3 +321,22 @@ def test_a_flange_at_rest_on_low_friction_ground_does_not_chatter():
     assert sim.status[0] == K.OK, sim.error_message(0)
     assert stats[K.S_MAX_EVENTS_HALF] < 1000 and stats[K.S_KE_GAIN] == 0
     assert stats[K.S_UNRESOLVED] == 0
+
+
+@pytest.mark.parametrize(
+    ("frequency_hz", "voltage_v", "duration_s"), [(20.0, 160.0, 15.0), (11.7, 200.0, 20.0)]
+)
+def test_a_foot_grazing_beside_a_sticking_foot_does_not_stall_the_hexapod(
+    frequency_hz, voltage_v, duration_s
+):
+    """The two lanes of `benchmarks/sagittal_robustness.py --duration 30` that still failed
+    (hexapod_modules, realisation 6, event cap at 11.7 s and 19.0 s): a foot grazing at
+    5.8e-13 m/s beside a sticking foot, whose plastic landing moved the sticking foot into
+    a slip that stopped 1e-13 s later, after which stick again gave the grazing foot the
+    same approach speed - a fixed point. Once the event sequence stalls (200 events within
+    1 ns), a slip stop's resolve takes the touching foot too, and it closes."""
+    sim = BatchSimulator([get_robot("hexapod_modules").with_spread(6)], parallel=False)
+    for _ in range(int(duration_s / 5.0)):
+        stats = sim.advance(frequency_hz, voltage_v, 5.0, check=False)[0]
+        assert sim.status[0] == K.OK, sim.error_message(0)
+    assert stats[K.S_KE_GAIN] == 0
