@@ -3872,6 +3872,14 @@ def _sg_settle(tb, r, x, ix, i, code_old, tmask, vcmd, exact, ws, wm, wi, stats,
     return OK
 
 
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _sg_touching(tb, r, c, q, qd, exact, ground, ws):
+    """(Whether contact c touches: its gap within 1e-9 of the standing height; its
+    normal velocity, m/s)."""
+    _, pz, _, vz, _, _ = _sg_point(tb, r, c, q, qd, exact, ws[SW_T2], ws[SW_T3])
+    return pz - ground <= 1e-9 * tb.sf[r, SS_LSCALE], vz
+
+
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _sg_apply_event(tb, x, ix, i, kind, c, ev_mask, vcmd, exact, ws, wm, wi, stats, stalled):
     """Apply an event at the current instant; returns a status (or _SG_TUMBLE). With
@@ -3893,12 +3901,11 @@ def _sg_apply_event(tb, x, ix, i, kind, c, ev_mask, vcmd, exact, ws, wm, wi, sta
         # the root search's tolerance, or its gap below 1e-9 of the standing height) and
         # approaches takes part in one simultaneous impact
         imask = 1 << c
-        gtol = 1e-9 * tb.sf[r, SS_LSCALE]
         for cc in range(tb.si[r, SI_C]):
             if cc == c or _sg_cmode(code, cc) != CM_OFF or tb.cgi[r, cc, 1] == RO_CORNER:
                 continue
-            _, pz, _, vz, _, _ = _sg_point(tb, r, cc, q, qd, exact, ws[SW_T2], ws[SW_T3])
-            if (pz - ground <= gtol or (ev_mask >> cc) & 1) and vz < 0.0:
+            touching, vz = _sg_touching(tb, r, cc, q, qd, exact, ground, ws)
+            if (touching or (ev_mask >> cc) & 1) and vz < 0.0:
                 imask |= 1 << cc
         before = stats[i, S_IMPACTS]
         new = _sg_impact(tb, r, code, imask, q, qd, exact, ground, ws, wm, wi, stats, i)
@@ -3908,7 +3915,6 @@ def _sg_apply_event(tb, x, ix, i, kind, c, ev_mask, vcmd, exact, ws, wm, wi, sta
         ix[i, IS_CODE] = new
         tmask = _sg_active_mask(tb, r, new) | _sg_active_mask(tb, r, code) | imask
         return _sg_settle(tb, r, x, ix, i, new, tmask, vcmd, exact, ws, wm, wi, stats, SE_NONE, 0)
-    tmask = _sg_active_mask(tb, r, code)
     if kind == SE_SLIPSTOP:
         for cc in range(tb.si[r, SI_C]):
             if (ev_mask >> cc) & 1:
@@ -3916,15 +3922,13 @@ def _sg_apply_event(tb, x, ix, i, kind, c, ev_mask, vcmd, exact, ws, wm, wi, sta
         ix[i, IS_CODE] = code
         if not _sg_project(tb, r, code, q, qd, exact, mu, ws, wm, wi, stats, i):
             return ERR_CONSISTENCY
-        tmask = _sg_active_mask(tb, r, code)
-        if stalled:
-            gtol = 1e-9 * tb.sf[r, SS_LSCALE]
-            for cc in range(tb.si[r, SI_C]):
-                if _sg_cmode(code, cc) != CM_OFF or tb.cgi[r, cc, 1] == RO_CORNER:
-                    continue
-                _, pz, _, _, _, _ = _sg_point(tb, r, cc, q, qd, exact, ws[SW_T2], ws[SW_T3])
-                if pz - ground <= gtol:
-                    tmask |= 1 << cc
+    tmask = _sg_active_mask(tb, r, code)
+    if kind == SE_SLIPSTOP and stalled:
+        for cc in range(tb.si[r, SI_C]):
+            if _sg_cmode(code, cc) != CM_OFF or tb.cgi[r, cc, 1] == RO_CORNER:
+                continue
+            if _sg_touching(tb, r, cc, q, qd, exact, ground, ws)[0]:
+                tmask |= 1 << cc
     return _sg_settle(
         tb,
         r,
