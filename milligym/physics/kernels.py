@@ -2166,7 +2166,8 @@ SG_NWS = 36
 # matrices wm (SG_NWM, SG_NR, SG_W): constraint rows, force rows, D | rhs
 WM_G, WM_H, WM_D, WM_G2 = 0, 1, 2, 3
 SG_NWM = 4
-# event rows we (SG_NFN, SG_W): functional over z in [0, D), c0/c1/c2 in the last columns
+# event coefficients we (SG_NFN, SG_W): c0/c1/c2 of each event function in the last columns
+# (the functional's row over z is the slot's, tb.cevr; columns [0, D) are unused)
 WE_C0, WE_C1, WE_C2 = SG_W - 3, SG_W - 2, SG_W - 1
 # ints wi (SG_NWI, SG_W): event kinds, event contacts, pivots, row contacts, row dirs, misc
 WI_KIND, WI_CON, WI_PIV, WI_ROWC, WI_ROWD, WI_MISC, WI_SUGG = 0, 1, 2, 3, 4, 5, 6
