@@ -180,6 +180,16 @@ def privileged_features(max_distance_mm: float, step_mm: float):
     )
 
 
+def tracked_part(privileged_obs: np.ndarray) -> np.ndarray:
+    """The tracked observation inside privileged ones ``(..., dim)``: its leading features.
+
+    The privileged table is the tracked table with :func:`privileged_features` appended
+    (:func:`feature_table`), so a policy that sees only tracked features can be taught from
+    what a privileged one saw (the warm start's ``oracle`` teacher)."""
+    extra = len(privileged_features(1.0, 1.0))
+    return privileged_obs[..., : privileged_obs.shape[-1] - extra]
+
+
 def feature_table(
     obs_mode: str,
     history: int,

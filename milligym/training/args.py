@@ -32,8 +32,10 @@ class Args:
     """robot to train (biped, quadruped, hexapod; the same as --env-kwargs robot=...);
     MilliGait-v1 runs take that robot's defaults from the hyperparameter file"""
     warm_start: str | None = None
-    """start the policy as a copy of a tuned hand-coded switcher: reactive, planner or
-    none (default: the hyperparameter file's, see milligym/training/imitation.py)"""
+    """start the policy as a copy of a teacher: the tuned hand-coded reactive or planner
+    switcher, the planning oracle (tracked students only: it is shown what the oracle saw
+    of the tracked features), or none (default: the hyperparameter file's, see
+    milligym/training/imitation.py)"""
     warm_start_episodes: int | None = None
     """demonstration missions the warm start's teacher plays (default: config file)"""
     warm_start_epochs: int | None = None

@@ -17,7 +17,7 @@ from milligym import seeds
 from milligym._cli import parse_key_values
 from milligym._version import __version__
 from milligym.training.args import Args
-from milligym.training.imitation import TEACHERS
+from milligym.training.imitation import TEACHERS, check_teacher
 
 HYPERPARAM_DIR = Path(__file__).with_name("hyperparams")
 #: options that define a run (Args field -> configuration key); a resume must not change
@@ -159,17 +159,18 @@ def resolve(args: Args) -> dict:
             f"--n-envs must be below {seeds.DEMONSTRATION_OFFSET}, got {options['n_envs']}"
         )
     if options["warm_start"] is not None:
-        if options["warm_start"]["teacher"] not in TEACHERS:
-            raise ValueError(
-                f"warm-start teacher must be one of {', '.join(TEACHERS)}, got "
-                f"{options['warm_start']['teacher']!r}"
-            )
         if task_version(args.env_id) != "v1" or hp.get("action_palette") is None:
             raise ValueError(
                 f"--warm-start {options['warm_start']['teacher']} needs a MilliGait-v1 env and "
                 f"a hyperparameter file with an action_palette; {args.env_id} with "
                 f"{hp['file']} has none (pass --warm-start none)"
             )
+        from milligym.envs.options import split_env_kwargs, task_config_for
+
+        task_kwargs, _ = split_env_kwargs(args.env_id, options["env_kwargs"])
+        check_teacher(
+            options["warm_start"]["teacher"], task_config_for(args.env_id, task_kwargs).obs_mode
+        )
         if args.algo not in ("ppo", "a2c"):
             raise ValueError(
                 f"--warm-start clones into a feed-forward actor-critic (ppo, a2c), not "

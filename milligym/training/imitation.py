@@ -10,11 +10,16 @@ one, PPO begins where the hand-coded policy ends and can only be selected over i
 Steps (:func:`warm_start`):
 
 1. **Demonstrations.** The teacher (``reactive`` or ``planner``, with its shipped tuned
-   parameters for the task) plays ``episodes`` missions of the training distribution, on
-   the run's own demonstration seeds (:func:`milligym.seeds.demonstration_seed`, inside
-   the training block: never an evaluation seed). Each chosen drive is projected onto
-   the action palette before it is played, so the demonstrations are exactly what the
-   student can do.
+   parameters for the task, or the planning ``oracle``) plays ``episodes`` missions of the
+   training distribution, on the run's own demonstration seeds
+   (:func:`milligym.seeds.demonstration_seed`, inside the training block: never an
+   evaluation seed). Each chosen drive is projected onto the action palette before it is
+   played, so the demonstrations are exactly what the student can do. The ``oracle``
+   plays with the privileged observation (it sees the course ahead and the realised
+   robot); what is recorded is the tracked part of it
+   (:func:`milligym.envs.sensing.tracked_part`), so a tracked student learns to act as
+   the oracle did from what the student will see - it can only be taught for
+   ``obs_mode="tracked"``.
 2. **Normalisation.** The VecNormalize statistics start from the demonstrations: the
    observation mean and variance, and the discounted-return variance VecNormalize itself
    would have accumulated over them.
@@ -27,7 +32,7 @@ Steps (:func:`warm_start`):
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -36,9 +41,10 @@ from milligym import seeds as seed_ranges
 from milligym.agents.palette import GaitPalette
 from milligym.agents.play import play
 from milligym.agents.registry import make_policy
+from milligym.envs.sensing import tracked_part
 
 #: teachers a run may start from
-TEACHERS = ("reactive", "planner")
+TEACHERS = ("reactive", "planner", "oracle")
 
 
 @dataclass(frozen=True)
@@ -53,14 +59,30 @@ class Demonstrations:
     success: np.ndarray  # (episodes,)
 
 
-def collect(
-    teacher: str, task_config: Any, env_kwargs: dict, palette: GaitPalette, seeds
-) -> Demonstrations:
-    """Play ``teacher`` on one episode per seed, its drives projected onto ``palette``."""
+def check_teacher(teacher: str, obs_mode: str) -> None:
+    """``ValueError`` unless ``teacher`` can teach a student observing ``obs_mode``."""
     if teacher not in TEACHERS:
         raise ValueError(
             f"warm-start teacher must be one of {', '.join(TEACHERS)}, got {teacher!r}"
         )
+    if teacher == "oracle" and obs_mode != "tracked":
+        raise ValueError(
+            "the oracle teacher sees the privileged observation, whose tracked part is what "
+            f"the student learns from: it needs obs_mode='tracked', got {obs_mode!r} (use "
+            "--warm-start planner or reactive)"
+        )
+
+
+def collect(
+    teacher: str, task_config: Any, env_kwargs: dict, palette: GaitPalette, seeds
+) -> Demonstrations:
+    """Play ``teacher`` on one episode per seed, its drives projected onto ``palette``."""
+    check_teacher(teacher, task_config.obs_mode)
+    seen = _identity
+    if teacher == "oracle":
+        task_config = replace(task_config, obs_mode="privileged")
+        env_kwargs = {**env_kwargs, "obs_mode": "privileged"}
+        seen = tracked_part
     policy = make_policy(teacher, task_config)
     steps: dict[int, list[tuple[np.ndarray, int, float]]] = {}
     offset = [0]
@@ -72,7 +94,7 @@ def collect(
         chosen = palette.nearest(actions)
         for lane in np.flatnonzero(live):
             steps.setdefault(offset[0] + lane, []).append(
-                (obs[lane].astype(np.float32), int(chosen[lane]), float(rewards[lane]))
+                (seen(obs[lane]).astype(np.float32), int(chosen[lane]), float(rewards[lane]))
             )
 
     class _Projected:
@@ -99,6 +121,10 @@ def collect(
         episodes.returns,
         episodes.success,
     )
+
+
+def _identity(obs: np.ndarray) -> np.ndarray:
+    return obs
 
 
 def discounted(rewards: np.ndarray, episode_end: np.ndarray, gamma: float) -> np.ndarray:

@@ -265,6 +265,21 @@ def test_privileged_info_carries_the_lane_state():
     assert "privileged_state" not in gym.make("MilliGait-v1").reset(seed=0)[1]
 
 
+def test_the_privileged_observation_begins_with_the_tracked_one():
+    from milligym.envs.sensing import tracked_part
+
+    modes = ("tracked", "privileged")
+    tracked, privileged = (gym.make("MilliGait-v1", obs_mode=m, randomize=True) for m in modes)
+    a, _ = tracked.reset(seed=7)
+    b, _ = privileged.reset(seed=7)
+    assert privileged.observation_space.shape[0] > tracked.observation_space.shape[0]
+    for _ in range(3):
+        np.testing.assert_array_equal(a, tracked_part(b))
+        action = tracked.unwrapped.to_normalized(216.4, 120.0)
+        a, *_ = tracked.step(action)
+        b, *_ = privileged.step(action)
+
+
 def test_named_courses_keep_the_robots_surface_in_v1_only():
     v1 = GaitTask(1, TaskConfig(version="v1", robot="hexapod", course="obstacles"), False)
     v1.reset_lanes(np.array([0]), [np.random.default_rng(0)])

@@ -238,7 +238,18 @@ def test_v1_warm_started_run_clones_acts_on_the_palette_and_resumes(tmp_path):
     ("argv", "message"),
     [
         (["--env-id", "MilliGait-v0", "--warm-start", "planner"], "no warm_start section"),
-        (["--env-id", "MilliGait-v1", "--warm-start", "oracle"], "--warm-start must be one of"),
+        (["--env-id", "MilliGait-v1", "--warm-start", "expert"], "--warm-start must be one of"),
+        (
+            [
+                "--env-id",
+                "MilliGait-v1",
+                "--warm-start",
+                "oracle",
+                "--env-kwargs",
+                "obs_mode='onboard'",
+            ],
+            "needs obs_mode='tracked', got 'onboard'",
+        ),
         (
             ["--env-id", "MilliGait-v1", "--robot", "quadruped", "--env-kwargs", "robot='hexapod'"],
             "disagree",

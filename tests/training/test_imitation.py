@@ -100,3 +100,33 @@ def test_cloning_learns_the_teachers_choices(demos):
     assert before["accuracy"] < majority
     assert after["accuracy"] > max(0.6, majority + 0.1), (after, majority)
     assert after["cross_entropy"] < 0.5 * before["cross_entropy"]
+
+
+def test_the_oracle_teaches_from_the_tracked_part_of_what_it_saw():
+    cfg = TaskConfig(**KWARGS).resolved()
+    palette = GaitPalette.of(cfg)
+    seeds_ = [seeds.demonstration_seed(0, k) for k in range(4)]
+    d = collect("oracle", cfg, KWARGS, palette, seeds_)
+    tracked = MilliGaitSB3VecEnv(num_envs=1, seed=0, **KWARGS)
+    assert d.obs.shape[1] == tracked.observation_space.shape[0]
+    assert d.episode_end.sum() == 4 and 0 <= d.actions.min() and d.actions.max() < palette.size
+    # the first observation of each episode is the tracked env's reset observation
+    from milligym.envs.vector import MilliGaitVectorEnv
+
+    first = np.r_[0, np.flatnonzero(d.episode_end)[:-1] + 1]
+    obs, _ = MilliGaitVectorEnv(num_envs=4, **KWARGS).reset(seed=seeds_)
+    np.testing.assert_array_equal(d.obs[first], obs)
+
+
+@pytest.mark.parametrize(
+    ("teacher", "obs_mode", "message"),
+    [
+        ("oracle", "onboard", "needs obs_mode='tracked', got 'onboard'"),
+        ("bogus", "tracked", "must be one of reactive, planner, oracle, got 'bogus'"),
+    ],
+)
+def test_a_teacher_that_cannot_teach_the_student_is_refused(teacher, obs_mode, message):
+    from milligym.training.imitation import check_teacher
+
+    with pytest.raises(ValueError, match=message):
+        check_teacher(teacher, obs_mode)
