@@ -23,6 +23,14 @@ on K of the baselines' *tuning* seeds (2^39 ..., never an evaluation seed), then
 the same held-out episodes as the others (``0`` leaves it out). It does not depend on the
 sensing, so it is searched once per robot and randomisation.
 
+``--oracle`` (the default; ``--no-oracle`` leaves it out) plays the planning oracle
+(privileged observation: the course ahead and the realised robot) on the same episodes -
+the upper bound - and gives each trained policy its normalised score
+``(R - R_strongest) / (R_oracle - R_strongest)``, 0 at the strongest hand-coded policy and
+1 at the oracle, with a paired bootstrap 95 % interval
+(:func:`milligym.agents.scores.normalized_score_ci`). Like the constant drive it does not
+depend on the sensing and is played once per robot and randomisation.
+
 ``--shifted`` draws the courses from :data:`SHIFTED_COURSES` instead of the robot's own
 ``RandomCourseSpec``: more, higher barriers, longer rough stretches and patches - courses
 no policy was trained or tuned on. Writes ``--out`` (JSON) and prints a Markdown table.
@@ -41,7 +49,7 @@ import numpy as np
 from milligym._io import atomic_write_json
 from milligym.agents import make_policy
 from milligym.agents.play import play
-from milligym.agents.scores import mean_ci
+from milligym.agents.scores import mean_ci, normalized_score_ci
 from milligym.envs.robot_tasks import ROBOT_TASKS
 from milligym.envs.task import TaskConfig
 
@@ -121,6 +129,7 @@ def evaluate(
     shifted: bool,
     best_fixed_seeds: int = 0,
     progress=print,
+    oracle: bool = False,
 ) -> list:
     by_robot: dict[str, list[Path]] = {}
     for run in runs:
@@ -129,6 +138,7 @@ def evaluate(
     out = []
     for robot, robot_runs in by_robot.items():
         constant: dict[bool, tuple | None] = {}
+        oracle_played: dict[bool, object] = {}
         for mode in modes:
             for randomize in (False, True):
                 kwargs = {"version": "v1", "robot": robot, "obs_mode": mode, "randomize": randomize}
@@ -143,6 +153,13 @@ def evaluate(
                 if constant[randomize] is not None:
                     label, fixed_episodes = constant[randomize]
                     played[label] = fixed_episodes
+                if oracle and randomize not in oracle_played:
+                    privileged = {**kwargs, "obs_mode": "privileged"}
+                    oracle_played[randomize] = play(
+                        make_policy("oracle", TaskConfig(**privileged).resolved()),
+                        privileged,
+                        seeds,
+                    )
                 # a run plays the sensing it was trained with (other modes observe other
                 # quantities)
                 mode_runs = [r for r in robot_runs if run_sensing(r) == mode]
@@ -155,6 +172,14 @@ def evaluate(
                     rows[str(run)]["minus_strongest"] = mean_ci(
                         played[str(run)].returns - played[strongest].returns
                     )
+                if oracle:
+                    rows["oracle"] = policy_row(oracle_played[randomize], played["reactive"])
+                    for run in mode_runs:
+                        rows[str(run)]["normalized"] = normalized_score_ci(
+                            played[str(run)].returns,
+                            played[strongest].returns,
+                            oracle_played[randomize].returns,
+                        )
                 means = [rows[str(r)]["return"]["mean"] for r in mode_runs]
                 entry = {
                     "entry": name,
@@ -163,6 +188,11 @@ def evaluate(
                     "policies": rows,
                     "strongest_hand_coded": strongest,
                     "learned_mean_over_seeds": float(np.mean(means)) if means else None,
+                    "normalized_mean_over_seeds": float(
+                        np.mean([rows[str(r)]["normalized"]["value"] for r in mode_runs])
+                    )
+                    if oracle and mode_runs
+                    else None,
                     "learned_sd_over_seeds": float(np.std(means, ddof=1))
                     if len(means) > 1
                     else 0.0,
@@ -186,13 +216,14 @@ def ci_text(stat: dict) -> str:
 def markdown(entries: list) -> str:
     lines = [
         "| entry | policy | return [95 % CI] | success | mJ/mm | minus reactive [95 % CI] "
-        "| minus strongest hand-coded [95 % CI] |",
-        "|---|---|---|---|---|---|---|",
+        "| minus strongest hand-coded [95 % CI] | normalised [95 % CI] |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for e in entries:
         for name, row in e["policies"].items():
             r = row["return"]
-            label = name if name in HAND_CODED or name.startswith("best fixed") else Path(name).name
+            named = name in (*HAND_CODED, "oracle") or name.startswith("best fixed")
+            label = name if named else Path(name).name
             diff = row.get("minus_reactive")
             diff_text = "-" if name == "reactive" else ci_text(diff)
             if "minus_strongest" in row:
@@ -200,16 +231,24 @@ def markdown(entries: list) -> str:
                 strongest_text = f"{ci_text(row['minus_strongest'])} (vs {strongest})"
             else:
                 strongest_text = "**strongest**" if name == e.get("strongest_hand_coded") else ""
+            score = row.get("normalized")
+            score_text = (
+                f"{score['value']:.2f} [{score['ci_low']:.2f}, {score['ci_high']:.2f}]"
+                if score is not None
+                else ""
+            )
             lines.append(
                 f"| {e['entry']} | {label} | {r['mean']:.1f} "
                 f"[{r['ci_low']:.1f}, {r['ci_high']:.1f}] | {100 * row['success']:.0f} % "
-                f"| {row['energy_per_mm_mj']:.3f} | {diff_text} | {strongest_text} |"
+                f"| {row['energy_per_mm_mj']:.3f} | {diff_text} | {strongest_text} "
+                f"| {score_text} |"
             )
         if e["learned_mean_over_seeds"] is not None:
+            normalized = e.get("normalized_mean_over_seeds")
             lines.append(
                 f"| {e['entry']} | **learned, mean (sd) over seeds** | "
                 f"**{e['learned_mean_over_seeds']:.1f} ({e['learned_sd_over_seeds']:.1f})** "
-                "| | | | |"
+                "| | | | | " + (f"**{normalized:.2f}** (mean) |" if normalized is not None else "|")
             )
     return "\n".join(lines)
 
@@ -227,6 +266,12 @@ def main(argv=None) -> int:
         default=64,
         help="tuning seeds the best constant drive is searched on (0: leave it out)",
     )
+    parser.add_argument(
+        "--oracle",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="play the planning oracle too and give the normalised scores (default: on)",
+    )
     parser.add_argument("--out", type=Path, default=None, help="JSON file to write")
     args = parser.parse_args(argv)
     from milligym import seeds as seed_ranges
@@ -241,7 +286,13 @@ def main(argv=None) -> int:
     if args.best_fixed_seeds < 0:
         parser.error(f"--best-fixed-seeds must be 0 or positive, got {args.best_fixed_seeds}")
     entries = evaluate(
-        args.runs, args.episodes, args.seed_base, args.modes, args.shifted, args.best_fixed_seeds
+        args.runs,
+        args.episodes,
+        args.seed_base,
+        args.modes,
+        args.shifted,
+        args.best_fixed_seeds,
+        oracle=args.oracle,
     )
     text = markdown(entries)
     print(text)

@@ -212,7 +212,7 @@ def test_v1_warm_started_run_clones_acts_on_the_palette_and_resumes(tmp_path):
     assert [e["entry"] for e in entries] == ["biped/tracked/nominal", "biped/tracked/randomized"]
     names = set(entries[0]["policies"])
     fixed = [n for n in names if n.startswith("best fixed (")]
-    assert len(fixed) == 1 and names == {"reactive", "planner", str(run), *fixed}
+    assert len(fixed) == 1 and names == {"reactive", "planner", "oracle", str(run), *fixed}
     assert entries[0]["policies"][str(run)]["return"]["n"] == 3
     assert entries[0]["policies"][fixed[0]]["return"]["n"] == 3  # played on the same episodes
     # the paired difference to the entry's strongest hand-coded policy (best mean return)
@@ -224,6 +224,17 @@ def test_v1_warm_started_run_clones_acts_on_the_palette_and_resumes(tmp_path):
         for n in {"reactive", "planner", *fixed}
     )
     assert policies[str(run)]["minus_strongest"]["n"] == 3
+    # the normalised score: 0 at the strongest hand-coded policy, 1 at the oracle
+    from milligym.agents.scores import normalized_score
+
+    assert policies["oracle"]["return"]["n"] == 3
+    assert policies[str(run)]["normalized"]["value"] == pytest.approx(
+        normalized_score(
+            policies[str(run)]["return"]["mean"],
+            policies[strongest]["return"]["mean"],
+            policies["oracle"]["return"]["mean"],
+        )
+    )
     # a resume continues without a second warm start, and may not change it
     proc = _train(tmp_path, "--resume", str(run), "--total-timesteps", "512")
     assert proc.returncode == 0, proc.stderr[-2000:]
