@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from milligym import seeds as seed_ranges
+from milligym._progress import counter_bar
 from milligym.agents.palette import GaitPalette
 from milligym.agents.play import play
 from milligym.agents.registry import make_policy
@@ -74,10 +75,18 @@ def check_teacher(teacher: str, obs_mode: str) -> None:
 
 
 def collect(
-    teacher: str, task_config: Any, env_kwargs: dict, palette: GaitPalette, seeds
+    teacher: str,
+    task_config: Any,
+    env_kwargs: dict,
+    palette: GaitPalette,
+    seeds,
+    progress: bool = False,
 ) -> Demonstrations:
-    """Play ``teacher`` on one episode per seed, its drives projected onto ``palette``."""
+    """Play ``teacher`` on one episode per seed, its drives projected onto ``palette``
+    (``progress``: a bar over the missions, advanced as each batch of them ends)."""
     check_teacher(teacher, task_config.obs_mode)
+    seeds = list(seeds)
+    advance = counter_bar(len(seeds), f"{teacher} demonstrations", "mission", progress, 256)
     seen = _identity
     if teacher == "oracle":
         task_config = replace(task_config, obs_mode="privileged")
@@ -99,6 +108,8 @@ def collect(
 
     class _Projected:
         def reset(self, seed=None, n_envs=1):
+            if offset[0] != len(steps):  # the previous batch has ended
+                advance(len(steps) - offset[0])
             offset[0] = len(steps)
             policy.reset(seed=seed, n_envs=n_envs)
 
@@ -106,6 +117,7 @@ def collect(
             return act(obs, info)
 
     episodes = play(_Projected(), env_kwargs, seeds, record=record)
+    advance(len(steps) - offset[0], close=True)
     obs, actions, rewards, ends = [], [], [], []
     for lane in sorted(steps):
         lane_steps = steps[lane]
@@ -205,15 +217,20 @@ def clone(
     }
 
 
-def warm_start(model, norm, config: dict, task_config: Any, env_kwargs: dict) -> dict:
-    """Steps 1-3 of the module docstring for a new run; returns what it measured."""
+def warm_start(
+    model, norm, config: dict, task_config: Any, env_kwargs: dict, progress: bool = False
+) -> dict:
+    """Steps 1-3 of the module docstring for a new run; returns what it measured
+    (``progress``: a bar over the demonstration missions)."""
     spec = config["warm_start"]
     palette = GaitPalette.of(task_config, config["action_palette"])
     started = time.perf_counter()
     episode_seeds = [
         seed_ranges.demonstration_seed(config["seed"], k) for k in range(int(spec["episodes"]))
     ]
-    demos = collect(spec["teacher"], task_config, env_kwargs, palette, episode_seeds)
+    demos = collect(
+        spec["teacher"], task_config, env_kwargs, palette, episode_seeds, progress=progress
+    )
     collected = time.perf_counter()
     from milligym.training import torch_threads
 

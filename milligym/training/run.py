@@ -55,6 +55,7 @@ class Plan:
     state: Any = None
     replace_existing: bool = False
     warm_start: dict | None = None  # what the warm start measured (a new run only)
+    progress: bool = True  # progress bars (the warm start's demonstrations, training)
 
 
 def make_env(config: dict, *, evaluation: bool = False):
@@ -221,11 +222,11 @@ def build(plan: Plan):
     if plan.resume_from is None and discrete is None:
         initialise_policy_mean(model, venv, config.get("init_action", "none"))
     if plan.resume_from is None and config.get("warm_start") is not None:
-        plan.warm_start = _warm_start(model, norm, config, venv)
+        plan.warm_start = _warm_start(model, norm, config, venv, plan.progress)
     return model, venv, eval_env, norm
 
 
-def _warm_start(model, norm, config: dict, venv) -> dict:
+def _warm_start(model, norm, config: dict, venv, progress: bool) -> dict:
     from milligym.training.callbacks import adapter_of
     from milligym.training.imitation import warm_start
 
@@ -236,7 +237,9 @@ def _warm_start(model, norm, config: dict, venv) -> dict:
         flush=True,
     )
     kwargs, _ = task_kwargs(config)
-    report = warm_start(model, norm, config, adapter_of(venv).task.config, kwargs)
+    report = warm_start(
+        model, norm, config, adapter_of(venv).task.config, kwargs, progress=progress
+    )
     print(
         f"warm start: teacher {report['teacher_mean_return']:.1f} mean return, "
         f"{100 * report['teacher_success']:.0f} % success over {report['steps']} steps "
@@ -273,6 +276,7 @@ def train(args: Args) -> Path:
 
     session_started = time.perf_counter()
     plan = plan_run(args)
+    plan.progress = bool(args.progress)
     model, venv, eval_env, norm = build(plan)
     _prepare_folder(plan)
     config, run_dir, state = plan.config, plan.run_dir, plan.state
