@@ -55,10 +55,14 @@ def task_version(env_id: str) -> str | None:
     return TaskConfig(**registered_kwargs(env_id)).version
 
 
-def load_hyperparams(algo: str, env_id: str | None = None, robot: str | None = None) -> dict:
+def load_hyperparams(
+    algo: str, env_id: str | None = None, robot: str | None = None, obs_mode: str | None = None
+) -> dict:
     """The hyperparameter file of ``algo`` for ``env_id``'s task: ``<algo>_v1.json`` for
     MilliGait-v1 ids where it exists, else ``<algo>.json``; its ``"robots"`` section
-    (per-robot defaults) merged in for ``robot``."""
+    (per-robot defaults) merged in for ``robot``, then its ``"sensing"`` section
+    (per-observation-mode defaults, e.g. the warm start's teacher) for ``obs_mode``
+    (``None``: v1's default, ``tracked``)."""
     version = task_version(env_id) if env_id is not None else None
     path = HYPERPARAM_DIR / f"{algo}.json"
     if (
@@ -71,12 +75,16 @@ def load_hyperparams(algo: str, env_id: str | None = None, robot: str | None = N
         raise ValueError(f"no hyperparameter file for {algo!r} ({path})")
     hp = json.loads(path.read_text())
     per_robot = hp.pop("robots", {})
-    row = per_robot.get(robot or "biped", {})
-    for key, value in row.items():
-        if isinstance(value, dict) and isinstance(hp.get(key), dict):
-            hp[key] = {**hp[key], **value}
-        else:
-            hp[key] = value
+    per_sensing = hp.pop("sensing", {})
+    from milligym.envs.config import V1_DEFAULTS
+
+    sensing = per_sensing.get(obs_mode or V1_DEFAULTS["obs_mode"], {})
+    for row in (per_robot.get(robot or "biped", {}), sensing):
+        for key, value in row.items():
+            if isinstance(value, dict) and isinstance(hp.get(key), dict):
+                hp[key] = {**hp[key], **value}
+            else:
+                hp[key] = value
     hp["file"] = path.name
     return hp
 
@@ -93,6 +101,12 @@ def env_robot(args: Args) -> str | None:
     if robot is not None and not isinstance(robot, str):
         raise ValueError(f"--robot must be a robot name, got {robot!r}")
     return robot
+
+
+def env_obs_mode(args: Args) -> str | None:
+    """The observation mode a run trains with (``obs_mode=`` in ``--env-kwargs``, or
+    ``None`` for the task's default)."""
+    return parse_key_values(args.env_kwargs, "--env-kwargs").get("obs_mode")
 
 
 def algo_class(algo: str):
@@ -147,7 +161,7 @@ def resolve(args: Args) -> dict:
         raise ValueError(
             f"--checkpoint-freq must be a positive integer, got {args.checkpoint_freq}"
         )
-    hp = load_hyperparams(args.algo, args.env_id, env_robot(args))
+    hp = load_hyperparams(args.algo, args.env_id, env_robot(args), env_obs_mode(args))
     options = run_options(args, hp)
     check_hyperparams(args.algo, options["hp_overrides"])
     if is_milligait(args.env_id):
@@ -251,8 +265,11 @@ def check_resume_options(args: Args, saved: dict) -> None:
     given = [name for name in RESUME_FIXED if name in args.given]
     if not given:
         return
-    robot = saved.get("env_kwargs", {}).get("robot")
-    fresh = run_options(args, load_hyperparams(saved["algo"], saved["env_id"], robot))
+    saved_kwargs = saved.get("env_kwargs", {})
+    hp = load_hyperparams(
+        saved["algo"], saved["env_id"], saved_kwargs.get("robot"), saved_kwargs.get("obs_mode")
+    )
+    fresh = run_options(args, hp)
     for name in given:
         key = RESUME_FIXED[name]
         if fresh[key] != saved.get(key):

@@ -12,9 +12,16 @@ def test_v1_runs_take_the_v1_file_and_their_robots_defaults():
     biped = load_hyperparams("ppo", "MilliGait-v1", "biped")
     quad = load_hyperparams("ppo", "MilliGait-v1", "quadruped")
     assert biped["file"] == quad["file"] == "ppo_v1.json"
-    assert biped["warm_start"]["teacher"] == "planner" and biped["kwargs"]["ent_coef"] == 0.0
+    assert biped["warm_start"] == {"teacher": "oracle", "episodes": 1024, "epochs": 50}
+    assert biped["kwargs"]["ent_coef"] == 0.0
     assert quad["kwargs"]["ent_coef"] == 0.01 and quad["kwargs"]["n_steps"] == 128
-    assert "robots" not in quad
+    assert "robots" not in quad and "sensing" not in quad
+    # the oracle teaches tracked students only: onboard runs default to the planner
+    onboard = load_hyperparams("ppo", "MilliGait-v1", "quadruped", "onboard")
+    assert onboard["warm_start"] == {"teacher": "planner", "episodes": 4096, "epochs": 50}
+    assert onboard["kwargs"]["ent_coef"] == 0.01
+    hexapod = load_hyperparams("ppo", "MilliGait-v1", "hexapod", "tracked")
+    assert hexapod["warm_start"]["teacher"] == "planner"
     v0 = load_hyperparams("ppo", "MilliGait-v0", "quadruped")
     assert v0["file"] == "ppo.json" and v0.get("warm_start") is None
 
@@ -26,3 +33,6 @@ def test_resolved_v1_run_records_palette_randomisation_robot_and_warm_start():
     assert config["warm_start"] == {"teacher": "planner", "episodes": 8, "epochs": 50}
     assert config["hyperparams"]["ent_coef"] == 0.01
     assert resolve(parse_args(["--warm-start", "none"]))["warm_start"] is None
+    onboard = resolve(parse_args(["--env-kwargs", "obs_mode='onboard'"]))
+    assert onboard["warm_start"]["teacher"] == "planner"
+    assert resolve(parse_args([]))["warm_start"]["teacher"] == "oracle"
