@@ -51,6 +51,7 @@ from milligym.agents import make_policy
 from milligym.agents.play import play
 from milligym.agents.scores import mean_ci, normalized_score_ci
 from milligym.envs.robot_tasks import ROBOT_TASKS
+from milligym.envs.sensing import privileged_kwargs
 from milligym.envs.task import TaskConfig
 
 #: courses unlike the training distribution (per robot): 2-4 barriers at the upper half of
@@ -154,7 +155,7 @@ def evaluate(
                     label, fixed_episodes = constant[randomize]
                     played[label] = fixed_episodes
                 if oracle and randomize not in oracle_played:
-                    privileged = {**kwargs, "obs_mode": "privileged"}
+                    privileged = privileged_kwargs(kwargs)
                     oracle_played[randomize] = play(
                         make_policy("oracle", TaskConfig(**privileged).resolved()),
                         privileged,

@@ -180,6 +180,12 @@ def privileged_features(max_distance_mm: float, step_mm: float):
     )
 
 
+def privileged_kwargs(env_kwargs: dict) -> dict:
+    """The same task with the privileged observation: what the planning oracle plays on
+    (the same episodes - robots, courses, missions, noise - for the same seeds)."""
+    return {**env_kwargs, "obs_mode": "privileged"}
+
+
 def tracked_part(privileged_obs: np.ndarray) -> np.ndarray:
     """The tracked observation inside privileged ones ``(..., dim)``: its leading features.
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from milligym.envs.robot_tasks import V1_ROBOTS
+from milligym.envs.sensing import privileged_kwargs
 
 #: first held-out seed of the standard suite (= milligym.evaluation.HELD_OUT_SEED_BASE)
 STANDARD_SEED_BASE = 1_000_000
@@ -42,7 +43,7 @@ class SuiteEntry:
     @property
     def oracle_kwargs(self) -> dict:
         """The same task with the privileged observation (for the planning oracle)."""
-        return {**self.env_kwargs, "obs_mode": "privileged"}
+        return privileged_kwargs(self.env_kwargs)
 
     @property
     def dynamics_key(self) -> tuple:

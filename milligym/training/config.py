@@ -164,10 +164,11 @@ def resolve(args: Args) -> dict:
     hp = load_hyperparams(args.algo, args.env_id, env_robot(args), env_obs_mode(args))
     options = run_options(args, hp)
     check_hyperparams(args.algo, options["hp_overrides"])
+    task_kwargs = None
     if is_milligait(args.env_id):
         from milligym.envs.options import split_env_kwargs
 
-        split_env_kwargs(args.env_id, options["env_kwargs"])
+        task_kwargs, _ = split_env_kwargs(args.env_id, options["env_kwargs"])
     if options["n_envs"] >= seeds.DEMONSTRATION_OFFSET:
         raise ValueError(
             f"--n-envs must be below {seeds.DEMONSTRATION_OFFSET}, got {options['n_envs']}"
@@ -179,9 +180,8 @@ def resolve(args: Args) -> dict:
                 f"a hyperparameter file with an action_palette; {args.env_id} with "
                 f"{hp['file']} has none (pass --warm-start none)"
             )
-        from milligym.envs.options import split_env_kwargs, task_config_for
+        from milligym.envs.options import task_config_for
 
-        task_kwargs, _ = split_env_kwargs(args.env_id, options["env_kwargs"])
         check_teacher(
             options["warm_start"]["teacher"], task_config_for(args.env_id, task_kwargs).obs_mode
         )

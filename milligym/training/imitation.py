@@ -42,7 +42,7 @@ from milligym._progress import counter_bar
 from milligym.agents.palette import GaitPalette
 from milligym.agents.play import play
 from milligym.agents.registry import make_policy
-from milligym.envs.sensing import tracked_part
+from milligym.envs.sensing import privileged_kwargs, tracked_part
 
 #: teachers a run may start from
 TEACHERS = ("reactive", "planner", "oracle")
@@ -90,7 +90,7 @@ def collect(
     seen = _identity
     if teacher == "oracle":
         task_config = replace(task_config, obs_mode="privileged")
-        env_kwargs = {**env_kwargs, "obs_mode": "privileged"}
+        env_kwargs = privileged_kwargs(env_kwargs)
         seen = tracked_part
     policy = make_policy(teacher, task_config)
     steps: dict[int, list[tuple[np.ndarray, int, float]]] = {}
