@@ -180,6 +180,10 @@ def privileged_features(max_distance_mm: float, step_mm: float):
     )
 
 
+#: how many features the privileged observation appends to the tracked one
+N_PRIVILEGED_FEATURES = len(privileged_features(1.0, 1.0))
+
+
 def privileged_kwargs(env_kwargs: dict) -> dict:
     """The same task with the privileged observation: what the planning oracle plays on
     (the same episodes - robots, courses, missions, noise - for the same seeds)."""
@@ -192,8 +196,7 @@ def tracked_part(privileged_obs: np.ndarray) -> np.ndarray:
     The privileged table is the tracked table with :func:`privileged_features` appended
     (:func:`feature_table`), so a policy that sees only tracked features can be taught from
     what a privileged one saw (the warm start's ``oracle`` teacher)."""
-    extra = len(privileged_features(1.0, 1.0))
-    return privileged_obs[..., : privileged_obs.shape[-1] - extra]
+    return privileged_obs[..., : privileged_obs.shape[-1] - N_PRIVILEGED_FEATURES]
 
 
 def feature_table(

@@ -111,7 +111,9 @@ def plan_run(args: Args) -> Plan:
         )
     if run_dir.exists() and not run_dir.is_dir():
         raise ValueError(f"{run_dir} exists and is not a folder")
-    return Plan(config=config, run_dir=run_dir, replace_existing=exists)
+    return Plan(
+        config=config, run_dir=run_dir, replace_existing=exists, progress=bool(args.progress)
+    )
 
 
 def _plan_resume(args: Args) -> Plan:
@@ -152,7 +154,13 @@ def _plan_resume(args: Args) -> Plan:
             "train further)"
         )
     config = {**saved, "total_timesteps": int(total)}
-    return Plan(config=config, run_dir=run_dir, resume_from=resume_from, state=state)
+    return Plan(
+        config=config,
+        run_dir=run_dir,
+        resume_from=resume_from,
+        state=state,
+        progress=bool(args.progress),
+    )
 
 
 # --------------------------------------------------------------------------- building
@@ -276,7 +284,6 @@ def train(args: Args) -> Path:
 
     session_started = time.perf_counter()
     plan = plan_run(args)
-    plan.progress = bool(args.progress)
     model, venv, eval_env, norm = build(plan)
     _prepare_folder(plan)
     config, run_dir, state = plan.config, plan.run_dir, plan.state
