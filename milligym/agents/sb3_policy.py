@@ -15,6 +15,7 @@ from milligym._io import stats_path
 from milligym.agents.base import Policy
 from milligym.agents.palette import GaitPalette
 from milligym.envs.actions import grid_to_action
+from milligym.envs.sensing import N_PRIVILEGED_FEATURES
 from milligym.envs.task import TaskConfig
 from milligym.registration import EPISODE_STEPS, registered_kwargs
 
@@ -187,10 +188,17 @@ class SB3Policy(Policy):
                     f"env_id={trained_on!r}))"
                 )
         expected = self.model.observation_space.shape
-        if expected != (len(self.config.obs_names),):
+        given = len(self.config.obs_names)
+        #: zeros appended to each observation: a privileged critic's features, which the
+        #: actor does not read (milligym/agents/asymmetric.py), for a tracked env
+        privileged_critic = config.get("critic") == "privileged"
+        self._unread = N_PRIVILEGED_FEATURES * (
+            privileged_critic and self.config.obs_mode == "tracked"
+        )
+        if expected != (given + self._unread,):
             raise ValueError(
                 f"model {str(model_path)!r} expects observations of shape "
-                f"{expected}, this env gives ({len(self.config.obs_names)},)"
+                f"{expected}, this env gives ({given},)"
             )
         self._state = None
         self._episode_start = None
@@ -214,6 +222,8 @@ class SB3Policy(Policy):
         return np.clip((obs - rms.mean) / np.sqrt(rms.var + eps), -clip, clip).astype(np.float32)
 
     def _act(self, obs, info):
+        if self._unread:
+            obs = np.concatenate([obs, np.zeros((obs.shape[0], self._unread), obs.dtype)], axis=1)
         obs = self.normalize(obs)
         if self.recurrent:
             if self._episode_start is None or self._episode_start.shape[0] != obs.shape[0]:

@@ -36,6 +36,11 @@ class Args:
     switcher, the planning oracle (tracked students only: it is shown what the oracle saw
     of the tracked features), or none (default: the hyperparameter file's, see
     milligym/training/imitation.py)"""
+    critic: str | None = None
+    """what the value network sees while training: 'own' (the policy's observation) or
+    'privileged' (the course ahead and the realised robot too; the policy still acts on
+    the tracked features alone - MilliGait-v1 tracked runs, see
+    milligym/agents/asymmetric.py; default: the config file's, else own)"""
     warm_start_episodes: int | None = None
     """demonstration missions the warm start's teacher plays (default: config file)"""
     warm_start_epochs: int | None = None

@@ -40,9 +40,13 @@ RESUME_FIXED = {
     "warm_start": "warm_start",
     "warm_start_episodes": "warm_start",
     "warm_start_epochs": "warm_start",
+    "critic": "critic",
 }
 #: warm-start choices of ``--warm-start``: a teacher, or ``none`` (train from scratch)
 WARM_STARTS = (*TEACHERS, "none")
+#: what ``--critic`` may name: the value network sees the policy's own observation, or the
+#: privileged one (:mod:`milligym.agents.asymmetric`)
+CRITICS = ("own", "privileged")
 
 
 def task_version(env_id: str) -> str | None:
@@ -194,6 +198,8 @@ def resolve(args: Args) -> dict:
             value = options["warm_start"].get(key)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"warm_start {key} must be a positive integer, got {value!r}")
+    if options["critic"] == "privileged":
+        check_privileged_critic(args, task_kwargs, hp["policy"])
     return {
         **options,
         "total_timesteps": args.total_timesteps or hp["total_timesteps"],
@@ -207,6 +213,30 @@ def resolve(args: Args) -> dict:
         "held_out_seed_base": seeds.HELD_OUT_SEED_BASE,
         "versions": versions(),
     }
+
+
+def check_privileged_critic(args: Args, task_kwargs: dict | None, policy: str) -> None:
+    """``ValueError`` unless a run can train with ``--critic privileged``: a feed-forward
+    actor-critic on a MilliGait-v1 task whose policy observes the tracked features (the
+    privileged observation is the tracked one with more features appended)."""
+    if task_version(args.env_id) != "v1":
+        raise ValueError(
+            f"--critic privileged needs a MilliGait-v1 env (its privileged observation), got "
+            f"{args.env_id}"
+        )
+    from milligym.envs.options import task_config_for
+
+    obs_mode = task_config_for(args.env_id, task_kwargs).obs_mode
+    if obs_mode != "tracked":
+        raise ValueError(
+            "--critic privileged needs a policy that observes obs_mode='tracked' (the privileged "
+            f"observation begins with the tracked one), got {obs_mode!r}"
+        )
+    if args.algo not in ("ppo", "a2c") or policy != "MlpPolicy":
+        raise ValueError(
+            "--critic privileged splits the network of a feed-forward actor-critic (ppo or a2c "
+            f"with MlpPolicy), not {args.algo} with {policy}; pass --critic own"
+        )
 
 
 def run_options(args: Args, hp: dict) -> dict:
@@ -242,11 +272,15 @@ def run_options(args: Args, hp: dict) -> dict:
         )
     if warm is not None:
         warm = {**warm, **given_sizes}
+    critic = args.critic if args.critic is not None else hp.get("critic", "own")
+    if critic not in CRITICS:
+        raise ValueError(f"--critic must be one of {', '.join(CRITICS)}, got {critic!r}")
     return {
         "algo": args.algo,
         "env_id": args.env_id,
         "env_kwargs": env_kwargs,
         "warm_start": warm,
+        "critic": critic,
         "n_envs": args.n_envs or hp["n_envs"],
         "seed": args.seed,
         "device": args.device,

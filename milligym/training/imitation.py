@@ -16,10 +16,11 @@ Steps (:func:`warm_start`):
    evaluation seed). Each chosen drive is projected onto the action palette before it is
    played, so the demonstrations are exactly what the student can do. The ``oracle``
    plays with the privileged observation (it sees the course ahead and the realised
-   robot); what is recorded is the tracked part of it
-   (:func:`milligym.envs.sensing.tracked_part`), so a tracked student learns to act as
-   the oracle did from what the student will see - it can only be taught for
-   ``obs_mode="tracked"``.
+   robot); what is recorded is what the student will see: for a tracked student the
+   tracked part of it (:func:`milligym.envs.sensing.tracked_part`), so it learns to act
+   as the oracle did from its own features; a privileged student (the information
+   ablation of ``docs/training.md``) records all of it. An onboard student cannot be
+   taught so (its features are not a part of the privileged ones).
 2. **Normalisation.** The VecNormalize statistics start from the demonstrations: the
    observation mean and variance, and the discounted-return variance VecNormalize itself
    would have accumulated over them.
@@ -48,6 +49,14 @@ from milligym.envs.sensing import privileged_kwargs, tracked_part
 TEACHERS = ("reactive", "planner", "oracle")
 
 
+def _whole(obs: np.ndarray) -> np.ndarray:
+    return obs
+
+
+#: what a student of the oracle records of the privileged observation, per its obs_mode
+ORACLE_STUDENT_VIEW = {"tracked": tracked_part, "privileged": _whole}
+
+
 @dataclass(frozen=True)
 class Demonstrations:
     """Steps of the teacher's episodes in episode order (raw observations)."""
@@ -66,11 +75,11 @@ def check_teacher(teacher: str, obs_mode: str) -> None:
         raise ValueError(
             f"warm-start teacher must be one of {', '.join(TEACHERS)}, got {teacher!r}"
         )
-    if teacher == "oracle" and obs_mode != "tracked":
+    if teacher == "oracle" and obs_mode not in ORACLE_STUDENT_VIEW:
         raise ValueError(
-            "the oracle teacher sees the privileged observation, whose tracked part is what "
-            f"the student learns from: it needs obs_mode='tracked', got {obs_mode!r} (use "
-            "--warm-start planner or reactive)"
+            "the oracle teacher sees the privileged observation, of which a student learns "
+            "from the part it will see: it needs obs_mode='tracked' or 'privileged', got "
+            f"{obs_mode!r} (use --warm-start planner or reactive)"
         )
 
 
@@ -87,11 +96,11 @@ def collect(
     check_teacher(teacher, task_config.obs_mode)
     seeds = list(seeds)
     advance = counter_bar(len(seeds), f"{teacher} demonstrations", "mission", progress, 256)
-    seen = _identity
+    seen = _whole  # a hand-coded teacher plays with the student's own observation
     if teacher == "oracle":
+        seen = ORACLE_STUDENT_VIEW[task_config.obs_mode]
         task_config = replace(task_config, obs_mode="privileged")
         env_kwargs = privileged_kwargs(env_kwargs)
-        seen = tracked_part
     policy = make_policy(teacher, task_config)
     steps: dict[int, list[tuple[np.ndarray, int, float]]] = {}
     offset = [0]
@@ -133,10 +142,6 @@ def collect(
         episodes.returns,
         episodes.success,
     )
-
-
-def _identity(obs: np.ndarray) -> np.ndarray:
-    return obs
 
 
 def discounted(rewards: np.ndarray, episode_end: np.ndarray, gamma: float) -> np.ndarray:

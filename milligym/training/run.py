@@ -32,6 +32,7 @@ import numpy as np
 
 from milligym import seeds
 from milligym._io import atomic_write_json, save_model_atomic, stats_path
+from milligym.envs.sensing import N_PRIVILEGED_FEATURES, privileged_kwargs
 from milligym.training.args import Args
 from milligym.training.checkpoints import (
     EvaluationHistory,
@@ -92,7 +93,14 @@ def task_kwargs(config: dict) -> tuple[dict, int | None]:
 
     env_id = config["env_id"]
     kwargs, steps = split_env_kwargs(env_id, {**gym.spec(env_id).kwargs, **config["env_kwargs"]})
+    if privileged_critic(config):  # the lanes give what the critic sees; the actor slices it
+        kwargs = privileged_kwargs(kwargs)
     return {"on_simulation_error": "truncate", **kwargs}, steps
+
+
+def privileged_critic(config: dict) -> bool:
+    """Whether a run's value network sees the privileged observation (``--critic``)."""
+    return config.get("critic", "own") == "privileged"
 
 
 # --------------------------------------------------------------------------- planning
@@ -210,14 +218,27 @@ def build(plan: Plan):
             if replay_path(plan.resume_from).is_file():
                 model.load_replay_buffer(str(replay_path(plan.resume_from)))
         else:
+            policy, hyperparams = config["policy"], config["hyperparams"]
+            if privileged_critic(config):
+                from milligym.agents.asymmetric import PrivilegedCriticPolicy
+
+                actor_features = venv.observation_space.shape[0] - N_PRIVILEGED_FEATURES
+                policy_kwargs = {
+                    **hyperparams.get("policy_kwargs", {}),
+                    "actor_features": actor_features,
+                }
+                policy, hyperparams = (
+                    PrivilegedCriticPolicy,
+                    {**hyperparams, "policy_kwargs": policy_kwargs},
+                )
             model = cls(
-                config["policy"],
+                policy,
                 venv,
                 seed=config["seed"],
                 device=config["device"],
                 tensorboard_log=tb,
                 verbose=0,
-                **config["hyperparams"],
+                **hyperparams,
             )
     except (AssertionError, TypeError, ValueError) as error:
         overrides = " ".join(f"{k}={v!r}" for k, v in config.get("hp_overrides", {}).items())

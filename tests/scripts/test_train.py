@@ -245,6 +245,35 @@ def test_v1_warm_started_run_clones_acts_on_the_palette_and_resumes(tmp_path):
     assert proc.returncode == 2 and "--warm-start cannot change" in proc.stderr
 
 
+def test_a_privileged_critic_run_trains_on_privileged_lanes_and_acts_on_tracked_ones(tmp_path):
+    import numpy as np
+
+    from milligym.agents.sb3_policy import SB3Policy
+    from milligym.envs.sensing import N_PRIVILEGED_FEATURES
+    from milligym.envs.task import TaskConfig
+
+    argv = ["--env-id", "MilliGait-v1", "--critic", "privileged", "--warm-start", "reactive"]
+    argv += ["--warm-start-episodes", "8", "--warm-start-epochs", "2"]
+    proc = _train(tmp_path, *argv, "--total-timesteps", "128", "--hp", "n_steps=32", name="pc")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    run = tmp_path / "pc"
+    assert json.loads((run / "config.json").read_text())["critic"] == "privileged"
+    tracked = TaskConfig(version="v1", robot="biped").resolved()
+    policy = SB3Policy(tracked, run)
+    width = len(tracked.obs_names)
+    assert policy.model.observation_space.shape == (width + N_PRIVILEGED_FEATURES,)
+    obs = np.random.default_rng(0).normal(size=(6, width)).astype(np.float32)
+    policy.reset(n_envs=6)
+    actions = policy.act(obs)
+    assert actions.shape == (6, 2) and np.isfinite(actions).all()
+    # on privileged lanes (its periodic evaluation) it takes the whole observation
+    privileged = TaskConfig(version="v1", robot="biped", obs_mode="privileged").resolved()
+    assert SB3Policy(privileged, run)._unread == 0
+    # a resume may not change what the critic sees
+    proc = _train(tmp_path, "--resume", str(run), "--total-timesteps", "256", "--critic", "own")
+    assert proc.returncode == 2 and "--critic cannot change" in proc.stderr
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
@@ -259,7 +288,37 @@ def test_v1_warm_started_run_clones_acts_on_the_palette_and_resumes(tmp_path):
                 "--env-kwargs",
                 "obs_mode='onboard'",
             ],
-            "needs obs_mode='tracked', got 'onboard'",
+            "needs obs_mode='tracked' or 'privileged', got 'onboard'",
+        ),
+        (["--critic", "oracle"], "--critic must be one of own, privileged, got 'oracle'"),
+        (
+            [
+                "--env-id",
+                "MilliGait-v1",
+                "--critic",
+                "privileged",
+                "--env-kwargs",
+                "obs_mode='onboard'",
+            ],
+            "observes obs_mode='tracked' (the privileged observation begins with the tracked "
+            "one), got 'onboard'",
+        ),
+        (
+            ["--critic", "privileged", "--env-id", "MilliGait-v0", "--warm-start", "none"],
+            "--critic privileged needs a MilliGait-v1 env",
+        ),
+        (
+            [
+                "--env-id",
+                "MilliGait-v1",
+                "--critic",
+                "privileged",
+                "--algo",
+                "recurrentppo",
+                "--warm-start",
+                "none",
+            ],
+            "ppo or a2c with MlpPolicy), not recurrentppo",
         ),
         (
             ["--env-id", "MilliGait-v1", "--robot", "quadruped", "--env-kwargs", "robot='hexapod'"],

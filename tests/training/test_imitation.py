@@ -118,10 +118,22 @@ def test_the_oracle_teaches_from_the_tracked_part_of_what_it_saw():
     np.testing.assert_array_equal(d.obs[first], obs)
 
 
+def test_a_privileged_student_of_the_oracle_records_all_it_saw():
+    kwargs = {**KWARGS, "obs_mode": "privileged"}
+    cfg = TaskConfig(**kwargs).resolved()
+    seeds_ = [seeds.demonstration_seed(0, k) for k in range(2)]
+    d = collect("oracle", cfg, kwargs, GaitPalette.of(cfg), seeds_)
+    from milligym.envs.vector import MilliGaitVectorEnv
+
+    obs, _ = MilliGaitVectorEnv(num_envs=2, **kwargs).reset(seed=seeds_)
+    first = np.r_[0, np.flatnonzero(d.episode_end)[:-1] + 1]
+    np.testing.assert_array_equal(d.obs[first], obs)
+
+
 @pytest.mark.parametrize(
     ("teacher", "obs_mode", "message"),
     [
-        ("oracle", "onboard", "needs obs_mode='tracked', got 'onboard'"),
+        ("oracle", "onboard", "needs obs_mode='tracked' or 'privileged', got 'onboard'"),
         ("bogus", "tracked", "must be one of reactive, planner, oracle, got 'bogus'"),
     ],
 )
