@@ -45,6 +45,10 @@ class Args:
     """demonstration missions the warm start's teacher plays (default: config file)"""
     warm_start_epochs: int | None = None
     """passes of cloning over the demonstrations (default: config file)"""
+    dagger_rounds: int | None = None
+    """rounds of DAgger after the oracle's warm start: the clone plays as many missions
+    again, the oracle labels the states it reached, and it is fitted again to every
+    label so far (default: config file, else 0)"""
     n_envs: int | None = None
     """parallel lanes (default: the algorithm's config file)"""
     total_timesteps: int | None = None

@@ -40,6 +40,7 @@ RESUME_FIXED = {
     "warm_start": "warm_start",
     "warm_start_episodes": "warm_start",
     "warm_start_epochs": "warm_start",
+    "dagger_rounds": "warm_start",
     "critic": "critic",
 }
 #: warm-start choices of ``--warm-start``: a teacher, or ``none`` (train from scratch)
@@ -198,6 +199,14 @@ def resolve(args: Args) -> dict:
             value = options["warm_start"].get(key)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"warm_start {key} must be a positive integer, got {value!r}")
+        rounds = options["warm_start"].get("dagger_rounds", 0)
+        if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 0:
+            raise ValueError(f"--dagger-rounds must be a non-negative integer, got {rounds!r}")
+        if rounds and options["warm_start"]["teacher"] != "oracle":
+            raise ValueError(
+                f"--dagger-rounds {rounds}: DAgger's labels come from the oracle, the warm start "
+                f"is from {options['warm_start']['teacher']!r} (use --warm-start oracle)"
+            )
     if options["critic"] == "privileged":
         check_privileged_critic(args, task_kwargs, hp["policy"])
     return {
@@ -263,12 +272,13 @@ def run_options(args: Args, hp: dict) -> dict:
     sizes = {
         "episodes": args.warm_start_episodes,
         "epochs": args.warm_start_epochs,
+        "dagger_rounds": args.dagger_rounds,
     }
     given_sizes = {k: v for k, v in sizes.items() if v is not None}
     if given_sizes and warm is None:
         raise ValueError(
-            "--warm-start-episodes / --warm-start-epochs need a warm start (a MilliGait-v1 "
-            "run, not --warm-start none)"
+            "--warm-start-episodes / --warm-start-epochs / --dagger-rounds need a warm start "
+            "(a MilliGait-v1 run, not --warm-start none)"
         )
     if warm is not None:
         warm = {**warm, **given_sizes}

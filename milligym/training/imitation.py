@@ -127,6 +127,58 @@ def collect(
 
     episodes = play(_Projected(), env_kwargs, seeds, record=record)
     advance(len(steps) - offset[0], close=True)
+    return _demonstrations(steps, episodes)
+
+
+def relabel(
+    model,
+    norm,
+    task_config: Any,
+    env_kwargs: dict,
+    palette: GaitPalette,
+    seeds,
+    progress: bool = False,
+) -> Demonstrations:
+    """One round of DAgger: the student (``model``, greedy, on its normalised view of the
+    observation) plays one episode per seed while the oracle, shown the privileged
+    observation of the same states, labels each with the palette drive it would play.
+    The labels are the oracle's, the states and rewards the student's."""
+    check_teacher("oracle", task_config.obs_mode)
+    seeds = list(seeds)
+    advance = counter_bar(len(seeds), "oracle relabelling", "mission", progress, 256)
+    seen = ORACLE_STUDENT_VIEW[task_config.obs_mode]
+    oracle = make_policy("oracle", replace(task_config, obs_mode="privileged"))
+    steps: dict[int, list[tuple[np.ndarray, int, float]]] = {}
+    offset, labels = [0], [np.zeros(0, dtype=np.int64)]
+
+    class _Student:
+        def reset(self, seed=None, n_envs=1):
+            if offset[0] != len(steps):
+                advance(len(steps) - offset[0])
+            offset[0] = len(steps)
+            oracle.reset(seed=seed, n_envs=n_envs)
+
+        def act(self, obs, info):
+            labels[0] = palette.nearest(oracle.act(obs, info))
+            view = seen(obs).astype(np.float32)
+            chosen, _ = model.predict(
+                view if norm is None else norm.normalize_obs(view), deterministic=True
+            )
+            return palette.to_action(chosen)
+
+    def record(obs, actions, rewards, live):
+        for lane in np.flatnonzero(live):
+            steps.setdefault(offset[0] + lane, []).append(
+                (seen(obs[lane]).astype(np.float32), int(labels[0][lane]), float(rewards[lane]))
+            )
+
+    episodes = play(_Student(), privileged_kwargs(env_kwargs), seeds, record=record)
+    advance(len(steps) - offset[0], close=True)
+    return _demonstrations(steps, episodes)
+
+
+def _demonstrations(steps: dict, episodes) -> Demonstrations:
+    """Demonstrations from per-episode lists of (observation, palette index, reward)."""
     obs, actions, rewards, ends = [], [], [], []
     for lane in sorted(steps):
         lane_steps = steps[lane]
@@ -141,6 +193,16 @@ def collect(
         np.asarray(ends, dtype=bool),
         episodes.returns,
         episodes.success,
+    )
+
+
+def merged(a: Demonstrations, b: Demonstrations) -> Demonstrations:
+    """The steps and episodes of both (DAgger aggregates every round's)."""
+    return Demonstrations(
+        *(
+            np.concatenate([getattr(a, k), getattr(b, k)])
+            for k in Demonstrations.__dataclass_fields__
+        )
     )
 
 
@@ -243,7 +305,7 @@ def warm_start(
     if norm is not None:
         prime_normalization(norm, demos, float(model.gamma))
     fit = clone(model, norm, demos, epochs=int(spec["epochs"]), seed=int(config["seed"]))
-    return {
+    report = {
         "teacher": spec["teacher"],
         "episodes": len(episode_seeds),
         "steps": len(demos.actions),
@@ -253,3 +315,29 @@ def warm_start(
         "clone_s": time.perf_counter() - collected,
         **fit,
     }
+    rounds = []
+    for k in range(int(spec.get("dagger_rounds", 0))):
+        began = time.perf_counter()
+        first = len(episode_seeds) * (k + 1)
+        round_seeds = [
+            seed_ranges.demonstration_seed(config["seed"], first + j)
+            for j in range(len(episode_seeds))
+        ]
+        student = relabel(model, norm, task_config, env_kwargs, palette, round_seeds, progress)
+        torch_threads.apply(config.get("torch_threads"))
+        demos = merged(demos, student)
+        fit = clone(
+            model, norm, demos, epochs=int(spec["epochs"]), seed=int(config["seed"]) + k + 1
+        )
+        rounds.append(
+            {
+                "student_mean_return": float(np.mean(student.episode_returns)),
+                "student_success": float(np.mean(student.success)),
+                "steps": len(demos.actions),
+                "seconds": time.perf_counter() - began,
+                **fit,
+            }
+        )
+    if rounds:
+        report["dagger"] = rounds
+    return report

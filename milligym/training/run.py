@@ -276,6 +276,13 @@ def _warm_start(model, norm, config: dict, venv, progress: bool) -> dict:
         f"of them ({report['clone_s']:.0f} s)",
         flush=True,
     )
+    for k, done in enumerate(report.get("dagger", []), 1):
+        print(
+            f"DAgger round {k}: the clone returns {done['student_mean_return']:.1f} "
+            f"({100 * done['student_success']:.0f} % success); refitted to {done['steps']} "
+            f"oracle labels, agreeing on {100 * done['accuracy']:.1f} % ({done['seconds']:.0f} s)",
+            flush=True,
+        )
     return report
 
 

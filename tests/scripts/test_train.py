@@ -291,6 +291,15 @@ def test_a_privileged_critic_run_trains_on_privileged_lanes_and_acts_on_tracked_
             "needs obs_mode='tracked' or 'privileged', got 'onboard'",
         ),
         (["--critic", "oracle"], "--critic must be one of own, privileged, got 'oracle'"),
+        (["--env-id", "MilliGait-v1", "--dagger-rounds", "-1"], "non-negative integer, got -1"),
+        (
+            ["--env-id", "MilliGait-v1", "--warm-start", "planner", "--dagger-rounds", "1"],
+            "DAgger's labels come from the oracle, the warm start is from 'planner'",
+        ),
+        (
+            ["--env-id", "MilliGait-v1", "--warm-start", "none", "--dagger-rounds", "1"],
+            "--dagger-rounds need a warm start",
+        ),
         (
             [
                 "--env-id",

@@ -18,7 +18,9 @@ from milligym.training.imitation import (  # noqa: E402
     clone,
     collect,
     discounted,
+    merged,
     prime_normalization,
+    relabel,
 )
 
 KWARGS = {"version": "v1", "robot": "biped", "randomize": True, "on_simulation_error": "truncate"}
@@ -128,6 +130,40 @@ def test_a_privileged_student_of_the_oracle_records_all_it_saw():
     obs, _ = MilliGaitVectorEnv(num_envs=2, **kwargs).reset(seed=seeds_)
     first = np.r_[0, np.flatnonzero(d.episode_end)[:-1] + 1]
     np.testing.assert_array_equal(d.obs[first], obs)
+
+
+def test_dagger_labels_the_students_states_with_the_oracles_drives(demos):
+    from milligym.agents.registry import make_policy
+    from milligym.envs.sensing import privileged_kwargs
+    from milligym.envs.vector import MilliGaitVectorEnv
+
+    cfg, palette, d = demos
+    venv = MilliGaitSB3VecEnv(num_envs=2, seed=seeds.training_seed(0), **KWARGS)
+    venv = VecNormalize(
+        action_sets.wrap(venv, *action_sets.discrete_actions({"action_palette": "gaits"}, cfg))
+    )
+    model = PPO("MlpPolicy", venv, seed=0, n_steps=16, batch_size=32, device="cpu")
+    prime_normalization(venv, d, model.gamma)
+    clone(model, venv, d, epochs=5, seed=0)
+    seeds_ = [seeds.demonstration_seed(0, 100 + k) for k in range(3)]
+    student = relabel(model, venv, cfg, KWARGS, palette, seeds_)
+    assert student.episode_end.sum() == 3 and len(student.obs) == len(student.actions)
+    # replay: the student's own greedy drives reach the recorded states, and at each the
+    # label is what the oracle plays there
+    privileged = privileged_kwargs(KWARGS)
+    env = MilliGaitVectorEnv(num_envs=1, **privileged)
+    oracle = make_policy("oracle", TaskConfig(**privileged).resolved())
+    starts = np.r_[0, np.flatnonzero(student.episode_end)[:-1] + 1]
+    obs, info = env.reset(seed=[seeds_[0]])
+    oracle.reset(n_envs=1)
+    for k in range(starts[1]):
+        np.testing.assert_array_equal(obs[0, : student.obs.shape[1]], student.obs[k])
+        assert palette.nearest(oracle.act(obs, info))[0] == student.actions[k]
+        chosen, _ = model.predict(venv.normalize_obs(student.obs[k : k + 1]), deterministic=True)
+        obs, _, _, _, info = env.step(palette.to_action(chosen))
+    both = merged(d, student)
+    assert len(both.obs) == len(d.obs) + len(student.obs)
+    assert both.episode_end.sum() == 64 + 3
 
 
 @pytest.mark.parametrize(
