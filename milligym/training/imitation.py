@@ -94,40 +94,19 @@ def collect(
     """Play ``teacher`` on one episode per seed, its drives projected onto ``palette``
     (``progress``: a bar over the missions, advanced as each batch of them ends)."""
     check_teacher(teacher, task_config.obs_mode)
-    seeds = list(seeds)
-    advance = counter_bar(len(seeds), f"{teacher} demonstrations", "mission", progress, 256)
     seen = _whole  # a hand-coded teacher plays with the student's own observation
     if teacher == "oracle":
         seen = ORACLE_STUDENT_VIEW[task_config.obs_mode]
         task_config = replace(task_config, obs_mode="privileged")
         env_kwargs = privileged_kwargs(env_kwargs)
     policy = make_policy(teacher, task_config)
-    steps: dict[int, list[tuple[np.ndarray, int, float]]] = {}
-    offset = [0]
 
-    def act(obs, info):
-        return palette.to_action(palette.nearest(policy.act(obs, info)))
+    def choose(obs, info):
+        chosen = palette.nearest(policy.act(obs, info))
+        return palette.to_action(chosen), chosen
 
-    def record(obs, actions, rewards, live):
-        chosen = palette.nearest(actions)
-        for lane in np.flatnonzero(live):
-            steps.setdefault(offset[0] + lane, []).append(
-                (seen(obs[lane]).astype(np.float32), int(chosen[lane]), float(rewards[lane]))
-            )
-
-    class _Projected:
-        def reset(self, seed=None, n_envs=1):
-            if offset[0] != len(steps):  # the previous batch has ended
-                advance(len(steps) - offset[0])
-            offset[0] = len(steps)
-            policy.reset(seed=seed, n_envs=n_envs)
-
-        def act(self, obs, info):
-            return act(obs, info)
-
-    episodes = play(_Projected(), env_kwargs, seeds, record=record)
-    advance(len(steps) - offset[0], close=True)
-    return _demonstrations(steps, episodes)
+    title = f"{teacher} demonstrations"
+    return _recorded(choose, policy.reset, env_kwargs, seeds, seen, title, progress)
 
 
 def relabel(
@@ -144,27 +123,40 @@ def relabel(
     observation of the same states, labels each with the palette drive it would play.
     The labels are the oracle's, the states and rewards the student's."""
     check_teacher("oracle", task_config.obs_mode)
-    seeds = list(seeds)
-    advance = counter_bar(len(seeds), "oracle relabelling", "mission", progress, 256)
     seen = ORACLE_STUDENT_VIEW[task_config.obs_mode]
     oracle = make_policy("oracle", replace(task_config, obs_mode="privileged"))
+
+    def choose(obs, info):
+        labels = palette.nearest(oracle.act(obs, info))
+        view = seen(obs).astype(np.float32)
+        played, _ = model.predict(
+            view if norm is None else norm.normalize_obs(view), deterministic=True
+        )
+        return palette.to_action(played), labels
+
+    kwargs = privileged_kwargs(env_kwargs)
+    return _recorded(choose, oracle.reset, kwargs, seeds, seen, "oracle relabelling", progress)
+
+
+def _recorded(choose, reset, env_kwargs: dict, seeds, seen, title: str, progress: bool):
+    """Play one episode per seed, ``choose(obs, info) -> (env actions, palette labels)``
+    each step (``reset(seed=, n_envs=)`` before each batch of lanes), and keep, per step,
+    what the student sees of the observation (``seen``), the label and the reward."""
+    seeds = list(seeds)
+    advance = counter_bar(len(seeds), title, "mission", progress, 256)
     steps: dict[int, list[tuple[np.ndarray, int, float]]] = {}
     offset, labels = [0], [np.zeros(0, dtype=np.int64)]
 
-    class _Student:
+    class _Recorder:
         def reset(self, seed=None, n_envs=1):
-            if offset[0] != len(steps):
+            if offset[0] != len(steps):  # the previous batch has ended
                 advance(len(steps) - offset[0])
             offset[0] = len(steps)
-            oracle.reset(seed=seed, n_envs=n_envs)
+            reset(seed=seed, n_envs=n_envs)
 
         def act(self, obs, info):
-            labels[0] = palette.nearest(oracle.act(obs, info))
-            view = seen(obs).astype(np.float32)
-            chosen, _ = model.predict(
-                view if norm is None else norm.normalize_obs(view), deterministic=True
-            )
-            return palette.to_action(chosen)
+            actions, labels[0] = choose(obs, info)
+            return actions
 
     def record(obs, actions, rewards, live):
         for lane in np.flatnonzero(live):
@@ -172,7 +164,7 @@ def relabel(
                 (seen(obs[lane]).astype(np.float32), int(labels[0][lane]), float(rewards[lane]))
             )
 
-    episodes = play(_Student(), privileged_kwargs(env_kwargs), seeds, record=record)
+    episodes = play(_Recorder(), env_kwargs, seeds, record=record)
     advance(len(steps) - offset[0], close=True)
     return _demonstrations(steps, episodes)
 
