@@ -88,13 +88,18 @@ def test_demonstrations_are_whole_episodes_on_the_palette(demos):
     assert d.success.mean() > 0.5  # the tuned planner arrives in most missions
 
 
-def test_cloning_learns_the_teachers_choices(demos):
-    cfg, palette, d = demos
+def _palette_model(cfg):
+    """A small PPO on the gait palette, and its normalised training lanes."""
     venv = MilliGaitSB3VecEnv(num_envs=2, seed=seeds.training_seed(0), **KWARGS)
     venv = VecNormalize(
         action_sets.wrap(venv, *action_sets.discrete_actions({"action_palette": "gaits"}, cfg))
     )
-    model = PPO("MlpPolicy", venv, seed=0, n_steps=16, batch_size=32, device="cpu")
+    return PPO("MlpPolicy", venv, seed=0, n_steps=16, batch_size=32, device="cpu"), venv
+
+
+def test_cloning_learns_the_teachers_choices(demos):
+    cfg, palette, d = demos
+    model, venv = _palette_model(cfg)
     before = clone(model, venv, d, epochs=0, seed=0)
     prime_normalization(venv, d, model.gamma)
     after = clone(model, venv, d, epochs=100, seed=0)
@@ -138,11 +143,7 @@ def test_dagger_labels_the_students_states_with_the_oracles_drives(demos):
     from milligym.envs.vector import MilliGaitVectorEnv
 
     cfg, palette, d = demos
-    venv = MilliGaitSB3VecEnv(num_envs=2, seed=seeds.training_seed(0), **KWARGS)
-    venv = VecNormalize(
-        action_sets.wrap(venv, *action_sets.discrete_actions({"action_palette": "gaits"}, cfg))
-    )
-    model = PPO("MlpPolicy", venv, seed=0, n_steps=16, batch_size=32, device="cpu")
+    model, venv = _palette_model(cfg)
     prime_normalization(venv, d, model.gamma)
     clone(model, venv, d, epochs=5, seed=0)
     seeds_ = [seeds.demonstration_seed(0, 100 + k) for k in range(3)]
