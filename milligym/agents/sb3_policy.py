@@ -37,6 +37,12 @@ def algorithm_class(name: str):
     return classes[key]
 
 
+def privileged_critic(config: dict) -> bool:
+    """Whether a run's configuration trains a value network on the privileged observation
+    (``train.py --critic privileged``, :mod:`milligym.agents.asymmetric`)."""
+    return config.get("critic", "own") == "privileged"
+
+
 @dataclass(frozen=True)
 class SavedModel:
     """A saved model and what it needs to act as it was trained, wherever it sits.
@@ -191,9 +197,8 @@ class SB3Policy(Policy):
         given = len(self.config.obs_names)
         #: zeros appended to each observation: a privileged critic's features, which the
         #: actor does not read (milligym/agents/asymmetric.py), for a tracked env
-        privileged_critic = config.get("critic") == "privileged"
         self._unread = N_PRIVILEGED_FEATURES * (
-            privileged_critic and self.config.obs_mode == "tracked"
+            privileged_critic(config) and self.config.obs_mode == "tracked"
         )
         if expected != (given + self._unread,):
             raise ValueError(

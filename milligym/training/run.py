@@ -32,6 +32,7 @@ import numpy as np
 
 from milligym import seeds
 from milligym._io import atomic_write_json, save_model_atomic, stats_path
+from milligym.agents.sb3_policy import privileged_critic
 from milligym.envs.sensing import N_PRIVILEGED_FEATURES, privileged_kwargs
 from milligym.training.args import Args
 from milligym.training.checkpoints import (
@@ -96,11 +97,6 @@ def task_kwargs(config: dict) -> tuple[dict, int | None]:
     if privileged_critic(config):  # the lanes give what the critic sees; the actor slices it
         kwargs = privileged_kwargs(kwargs)
     return {"on_simulation_error": "truncate", **kwargs}, steps
-
-
-def privileged_critic(config: dict) -> bool:
-    """Whether a run's value network sees the privileged observation (``--critic``)."""
-    return config.get("critic", "own") == "privileged"
 
 
 # --------------------------------------------------------------------------- planning
