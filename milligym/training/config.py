@@ -43,6 +43,8 @@ RESUME_FIXED = {
     "dagger_rounds": "warm_start",
     "critic": "critic",
 }
+#: what a run saved before an option existed had instead (its configuration lacks the key)
+RESUME_DEFAULTS = {"critic": "own"}
 #: warm-start choices of ``--warm-start``: a teacher, or ``none`` (train from scratch)
 WARM_STARTS = (*TEACHERS, "none")
 #: what ``--critic`` may name: the value network sees the policy's own observation, or the
@@ -316,10 +318,11 @@ def check_resume_options(args: Args, saved: dict) -> None:
     fresh = run_options(args, hp)
     for name in given:
         key = RESUME_FIXED[name]
-        if fresh[key] != saved.get(key):
+        started_with = saved.get(key, RESUME_DEFAULTS.get(key))
+        if fresh[key] != started_with:
             raise ValueError(
                 f"--{name.replace('_', '-')} cannot change when resuming (the run was started "
-                f"with {saved.get(key)!r}, given {fresh[key]!r}); start a new run with "
+                f"with {started_with!r}, given {fresh[key]!r}); start a new run with "
                 "--run-name to train differently"
             )
 

@@ -5,7 +5,7 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from milligym.training.args import parse_args  # noqa: E402
-from milligym.training.config import load_hyperparams, resolve  # noqa: E402
+from milligym.training.config import check_resume_options, load_hyperparams, resolve  # noqa: E402
 
 
 def test_v1_runs_take_the_v1_file_and_their_robots_defaults():
@@ -36,3 +36,11 @@ def test_resolved_v1_run_records_palette_randomisation_robot_and_warm_start():
     onboard = resolve(parse_args(["--env-kwargs", "obs_mode='onboard'"]))
     assert onboard["warm_start"]["teacher"] == "planner"
     assert resolve(parse_args([]))["warm_start"]["teacher"] == "oracle"
+
+
+def test_a_run_saved_before_an_option_existed_resumes_with_that_options_old_value():
+    saved = resolve(parse_args(["--env-id", "MilliGait-v0"]))
+    del saved["critic"]  # configurations written before --critic existed
+    check_resume_options(parse_args(["--resume", "old", "--critic", "own"]), saved)
+    with pytest.raises(ValueError, match="--critic cannot change .*started with 'own'"):
+        check_resume_options(parse_args(["--resume", "old", "--critic", "privileged"]), saved)
