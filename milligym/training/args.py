@@ -33,9 +33,9 @@ class Args:
     MilliGait-v1 runs take that robot's defaults from the hyperparameter file"""
     warm_start: str | None = None
     """start the policy as a copy of a teacher: the tuned hand-coded reactive or planner
-    switcher, the planning oracle (tracked students only: it is shown what the oracle saw
-    of the tracked features), or none (default: the hyperparameter file's, see
-    milligym/training/imitation.py)"""
+    switcher, the planning oracle (tracked students are shown what it saw of the tracked
+    features, privileged ones all it saw; not onboard ones), or none (default: the
+    hyperparameter file's, see milligym/training/imitation.py)"""
     critic: str | None = None
     """what the value network sees while training: 'own' (the policy's observation) or
     'privileged' (the course ahead and the realised robot too; the policy still acts on
