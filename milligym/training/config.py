@@ -47,6 +47,8 @@ RESUME_FIXED = {
 RESUME_DEFAULTS = {"critic": "own"}
 #: warm-start choices of ``--warm-start``: a teacher, or ``none`` (train from scratch)
 WARM_STARTS = (*TEACHERS, "none")
+#: the feed-forward actor-critics a warm start clones into and a privileged critic splits
+ACTOR_CRITIC_ALGOS = ("ppo", "a2c")
 #: what ``--critic`` may name: the value network sees the policy's own observation, or the
 #: privileged one (:mod:`milligym.agents.asymmetric`)
 CRITICS = ("own", "privileged")
@@ -192,7 +194,7 @@ def resolve(args: Args) -> dict:
         check_teacher(
             options["warm_start"]["teacher"], task_config_for(args.env_id, task_kwargs).obs_mode
         )
-        if args.algo not in ("ppo", "a2c"):
+        if args.algo not in ACTOR_CRITIC_ALGOS:
             raise ValueError(
                 f"--warm-start clones into a feed-forward actor-critic (ppo, a2c), not "
                 f"{args.algo}; pass --warm-start none"
@@ -243,7 +245,7 @@ def check_privileged_critic(args: Args, task_kwargs: dict | None, policy: str) -
             "--critic privileged needs a policy that observes obs_mode='tracked' (the privileged "
             f"observation begins with the tracked one), got {obs_mode!r}"
         )
-    if args.algo not in ("ppo", "a2c") or policy != "MlpPolicy":
+    if args.algo not in ACTOR_CRITIC_ALGOS or policy != "MlpPolicy":
         raise ValueError(
             "--critic privileged splits the network of a feed-forward actor-critic (ppo or a2c "
             f"with MlpPolicy), not {args.algo} with {policy}; pass --critic own"

@@ -97,9 +97,9 @@ def collect(
     seen = _whole  # a hand-coded teacher plays with the student's own observation
     if teacher == "oracle":
         seen = ORACLE_STUDENT_VIEW[task_config.obs_mode]
-        task_config = replace(task_config, obs_mode="privileged")
-        env_kwargs = privileged_kwargs(env_kwargs)
-    policy = make_policy(teacher, task_config)
+        policy, env_kwargs = _oracle(task_config), privileged_kwargs(env_kwargs)
+    else:
+        policy = make_policy(teacher, task_config)
 
     def choose(obs, info):
         chosen = palette.nearest(policy.act(obs, info))
@@ -124,7 +124,7 @@ def relabel(
     The labels are the oracle's, the states and rewards the student's."""
     check_teacher("oracle", task_config.obs_mode)
     seen = ORACLE_STUDENT_VIEW[task_config.obs_mode]
-    oracle = make_policy("oracle", replace(task_config, obs_mode="privileged"))
+    oracle = _oracle(task_config)
 
     def choose(obs, info):
         labels = palette.nearest(oracle.act(obs, info))
@@ -136,6 +136,11 @@ def relabel(
 
     kwargs = privileged_kwargs(env_kwargs)
     return _recorded(choose, oracle.reset, kwargs, seeds, seen, "oracle relabelling", progress)
+
+
+def _oracle(task_config: Any):
+    """The planning oracle on the student's task, with the privileged observation."""
+    return make_policy("oracle", replace(task_config, obs_mode="privileged"))
 
 
 def _recorded(choose, reset, env_kwargs: dict, seeds, seen, title: str, progress: bool):
