@@ -15,7 +15,7 @@ from milligym._io import stats_path
 from milligym.agents.base import Policy
 from milligym.agents.palette import GaitPalette
 from milligym.envs.actions import grid_to_action
-from milligym.envs.sensing import N_PRIVILEGED_FEATURES
+from milligym.envs.sensing import N_PRIVILEGED_FEATURES, hidden_features
 from milligym.envs.task import TaskConfig
 from milligym.registration import EPISODE_STEPS, registered_kwargs
 
@@ -205,6 +205,9 @@ class SB3Policy(Policy):
                 f"model {str(model_path)!r} expects observations of shape "
                 f"{expected}, this env gives ({given},)"
             )
+        #: columns zeroed in each observation: the privileged features the run was
+        #: trained without (its ``hide_privileged``), so it sees what it learned on
+        self._hidden = _hidden_columns(config, self.config, model_path)
         self._state = None
         self._episode_start = None
         #: the discrete action set the model acts on: a drive grid's shape, a palette's
@@ -227,6 +230,9 @@ class SB3Policy(Policy):
         return np.clip((obs - rms.mean) / np.sqrt(rms.var + eps), -clip, clip).astype(np.float32)
 
     def _act(self, obs, info):
+        if self._hidden.size:
+            obs = obs.copy()
+            obs[:, self._hidden] = 0.0
         if self._unread:
             obs = np.concatenate([obs, np.zeros((obs.shape[0], self._unread), obs.dtype)], axis=1)
         obs = self.normalize(obs)
@@ -245,6 +251,24 @@ class SB3Policy(Policy):
         if self._to_env_action is None:
             return action
         return self._to_env_action(action)
+
+
+def _hidden_columns(config: dict, task_config: TaskConfig, model_path: Path) -> np.ndarray:
+    """Where the privileged features that a run hid lie in this env's observation."""
+    trained = tuple(config.get("env_kwargs", {}).get("hide_privileged") or ())
+    here = tuple(task_config.hide_privileged or ())
+    if not trained and not here:
+        return np.zeros(0, dtype=np.int64)
+    shown = set(here) - set(trained)
+    if shown:
+        raise ValueError(
+            f"model {str(model_path)!r} was trained seeing the privileged groups "
+            f"{sorted(shown)} that this env hides (hide_privileged={here!r}): evaluate it "
+            f"with hide_privileged={trained!r} or without hiding"
+        )
+    names = task_config.obs_names
+    hidden = set(hidden_features(trained))
+    return np.array([k for k, name in enumerate(names) if name in hidden], dtype=np.int64)
 
 
 def _run_label(saved: SavedModel) -> str:

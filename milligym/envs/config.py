@@ -39,7 +39,7 @@ V0_DEFAULTS = {
 }
 V1_DEFAULTS = {"course": "random", "obs_mode": "tracked", "sensor_noise": 1.0}
 #: options only v1 has
-V1_ONLY = ("distance_m", "budget_s", "budget_speed_mps")
+V1_ONLY = ("distance_m", "budget_s", "budget_speed_mps", "hide_privileged")
 
 PRIVILEGED_FEATURES = (
     (
@@ -82,6 +82,7 @@ class TaskConfig:
     distance_m: float | None = None
     budget_s: float | None = None
     budget_speed_mps: tuple[float, float] | None = None
+    hide_privileged: tuple[str, ...] | None = None
 
     def resolved(self) -> TaskConfig:
         version = check.choice("version", self.version, VERSIONS)
@@ -91,7 +92,8 @@ class TaskConfig:
                 if getattr(self, name) is not None:
                     raise ValueError(
                         f"{name} is a MilliGait-v1 option (version='v1'); v0 has a fixed "
-                        f"course goal and time limit, got {name}={getattr(self, name)!r}"
+                        f"course goal and time limit and no privileged groups, got "
+                        f"{name}={getattr(self, name)!r}"
                     )
             filled = {k: v for k, v in V0_DEFAULTS.items() if getattr(self, k) is None}
             if self.random_course_spec is not None and not isinstance(
@@ -125,6 +127,9 @@ class TaskConfig:
                     "v1's random_course_spec must be a milligym.envs.CourseSpec, got "
                     f"{self.random_course_spec!r}"
                 )
+            filled["hide_privileged"] = _hidden_groups(
+                self.hide_privileged, self.obs_mode or V1_DEFAULTS["obs_mode"]
+            )
             if self.distance_m is not None:
                 check.in_range("distance_m", self.distance_m, 1e-3, 100.0, "m")
             if self.budget_s is not None:
@@ -187,6 +192,28 @@ class TaskConfig:
         if (self.obs_mode or V0_DEFAULTS["obs_mode"]) == "privileged":
             names += [name for name, _, _ in PRIVILEGED_FEATURES]
         return tuple(names)
+
+
+def _hidden_groups(groups: object, obs_mode: str | None) -> tuple[str, ...]:
+    """``hide_privileged`` checked: groups of :data:`sensing.PRIVILEGED_GROUPS`, each once,
+    and only on the privileged observation."""
+    if groups is None or groups == ():
+        return ()
+    allowed = tuple(sensing.PRIVILEGED_GROUPS)
+    if isinstance(groups, str) or not isinstance(groups, (tuple, list)):
+        raise ValueError(
+            f"hide_privileged must be a tuple of group names from {allowed}, got {groups!r}"
+        )
+    for group in groups:
+        check.choice("hide_privileged entry", group, allowed)
+    if len(set(groups)) != len(groups):
+        raise ValueError(f"hide_privileged names a group twice: {groups!r}")
+    if obs_mode != "privileged":
+        raise ValueError(
+            f"hide_privileged={tuple(groups)!r} hides privileged features and needs "
+            f"obs_mode='privileged', got obs_mode={obs_mode!r}"
+        )
+    return tuple(groups)
 
 
 def _pair(name: str, value: object) -> tuple[float, float]:

@@ -136,6 +136,7 @@ class MilliGaitEnv(gym.Env):
         distance_m: float | None = None,
         budget_s: float | None = None,
         budget_speed_mps: tuple[float, float] | None = None,
+        hide_privileged: tuple[str, ...] | None = None,
     ) -> None:
         super().__init__()
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -167,6 +168,7 @@ class MilliGaitEnv(gym.Env):
             distance_m=distance_m,
             budget_s=budget_s,
             budget_speed_mps=budget_speed_mps,
+            hide_privileged=hide_privileged,
         )
         self.task = GaitTask(1, config, parallel=False)
         self.render_mode = render_mode

@@ -81,7 +81,9 @@ class MilliGaitV1Env(MilliGaitEnv):
     foot (CoR, friction) and the realised robot (mass, mode-1 gain, stiffness and
     damping over nominal); ``info["privileged_state"]`` then carries the lane's
     simulator state, robot, terrain and course (:class:`~milligym.envs.task.LaneSnapshot`)
-    for planning oracles.
+    for planning oracles. ``hide_privileged`` (a tuple of ``"position"``, ``"course"``,
+    ``"robot"``: :data:`~milligym.envs.sensing.PRIVILEGED_GROUPS`) zeroes those groups of
+    privileged features, for ablations of what a privileged policy needs to know.
 
     ## Rewards
     ``reward = reward_progress + reward_energy + reward_mission``:
@@ -156,6 +158,7 @@ class MilliGaitV1Env(MilliGaitEnv):
         distance_m: float | None = None,
         budget_s: float | None = None,
         budget_speed_mps: tuple[float, float] | None = None,
+        hide_privileged: tuple[str, ...] | None = None,
     ) -> None:
         if version != "v1":
             raise ValueError(f"MilliGaitV1Env is version 'v1'; got version={version!r}")
@@ -180,6 +183,7 @@ class MilliGaitV1Env(MilliGaitEnv):
             distance_m=distance_m,
             budget_s=budget_s,
             budget_speed_mps=budget_speed_mps,
+            hide_privileged=hide_privileged,
         )
 
 

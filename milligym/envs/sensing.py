@@ -183,6 +183,35 @@ def privileged_features(max_distance_mm: float, step_mm: float):
 #: how many features the privileged observation appends to the tracked one
 N_PRIVILEGED_FEATURES = len(privileged_features(1.0, 1.0))
 
+#: the privileged features by what they tell (every one in exactly one group): the
+#: ``hide_privileged`` option of a v1 task zeroes whole groups, for ablations of what a
+#: privileged policy needs to know (a zero feature carries no information)
+PRIVILEGED_GROUPS = {
+    "position": ("true_position_mm", "true_progress_mm"),
+    "course": (
+        "barrier_distance_mm",
+        "barrier_height_mm",
+        "rough_here_sd_um",
+        "rough_left_mm",
+        "rough_distance_mm",
+        "rough_next_sd_um",
+        "rough_next_length_mm",
+        "surface_cor",
+        "surface_friction",
+    ),
+    "robot": (
+        "robot_mass_ratio",
+        "robot_gain_ratio",
+        "robot_stiffness_ratio",
+        "robot_damping_ratio",
+    ),
+}
+
+
+def hidden_features(groups) -> tuple[str, ...]:
+    """The names of the privileged features that hiding ``groups`` zeroes."""
+    return tuple(name for group in groups for name in PRIVILEGED_GROUPS[group])
+
 
 def privileged_kwargs(env_kwargs: dict) -> dict:
     """The same task with the privileged observation: what the planning oracle plays on

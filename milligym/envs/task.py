@@ -124,6 +124,8 @@ class GaitTask:
             self.obs_high = np.array([f.high for f in self.features], dtype=np.float32)
             self._noise_sd = cfg.sensor_noise * np.array([f.noise_sd for f in self.features])
             self._col = {f.name: k for k, f in enumerate(self.features)}
+            #: privileged features zeroed by ``hide_privileged`` (ablations)
+            self._hidden = sensing.hidden_features(cfg.hide_privileged)
         else:
             self.last_obs = np.zeros((n, len(cfg.obs_names)), dtype=np.float32)
             self.obs_low, self.obs_high = self._obs_bounds()
@@ -626,6 +628,8 @@ class GaitTask:
         )
         out = {name: arr[:, k] for k, name in enumerate(names)}
         out["true_progress_mm"] = stats[:, K.S_PROGRESS] * 1e3
+        for name in self._hidden:
+            out[name] = np.zeros(len(lanes))
         return out
 
     def privileged_states(self, lanes: np.ndarray | None = None) -> np.ndarray:

@@ -280,6 +280,38 @@ def test_the_privileged_observation_begins_with_the_tracked_one():
         b, *_ = privileged.step(action)
 
 
+def test_the_privileged_groups_partition_the_privileged_features():
+    from milligym.envs.sensing import PRIVILEGED_GROUPS, hidden_features, privileged_features
+
+    names = [f.name for f in privileged_features(1.0, 1.0)]
+    grouped = hidden_features(PRIVILEGED_GROUPS)
+    assert sorted(grouped) == sorted(names) and len(grouped) == len(set(grouped))
+
+
+@pytest.mark.parametrize("hidden", [("course",), ("robot",), ("position", "robot")])
+def test_hiding_privileged_groups_zeroes_exactly_them(hidden):
+    from milligym.envs.sensing import hidden_features
+
+    kwargs = {"obs_mode": "privileged", "randomize": True}
+    whole, part = (
+        gym.make("MilliGait-v1", **kwargs, **extra) for extra in ({}, {"hide_privileged": hidden})
+    )
+    names = whole.unwrapped.config.obs_names
+    zeroed = np.isin(names, hidden_features(hidden))
+    assert part.observation_space == whole.observation_space
+    a, _ = whole.reset(seed=11)
+    b, _ = part.reset(seed=11)
+    seen_nonzero = np.zeros(len(names), dtype=bool)
+    for _ in range(4):
+        np.testing.assert_array_equal(a[~zeroed], b[~zeroed])
+        assert np.all(b[zeroed] == 0.0)
+        seen_nonzero |= a != 0.0
+        action = whole.unwrapped.to_normalized(216.4, 120.0)
+        (a, *_), (b, *_) = whole.step(action), part.step(action)
+    # the hidden features were not zero anyway (the test would pass vacuously)
+    assert seen_nonzero[zeroed].sum() >= 2
+
+
 def test_named_courses_keep_the_robots_surface_in_v1_only():
     v1 = GaitTask(1, TaskConfig(version="v1", robot="hexapod", course="obstacles"), False)
     v1.reset_lanes(np.array([0]), [np.random.default_rng(0)])
@@ -375,6 +407,19 @@ def test_bad_course_specs(kwargs, match):
         ({"robot": "table2"}, "MilliGait-v1 has task configurations for robots biped"),
         ({"sensor_noise": -1.0}, r"sensor_noise must be in \[0, 10\]"),
         ({"course": "moon"}, "unknown course 'moon'"),
+        ({"hide_privileged": ("course",)}, "needs obs_mode='privileged', got obs_mode='tracked'"),
+        (
+            {"obs_mode": "privileged", "hide_privileged": "course"},
+            "hide_privileged must be a tuple of group names from",
+        ),
+        (
+            {"obs_mode": "privileged", "hide_privileged": ("walls",)},
+            "hide_privileged entry must be one of 'position', 'course', 'robot'; got 'walls'",
+        ),
+        (
+            {"obs_mode": "privileged", "hide_privileged": ("robot", "robot")},
+            "hide_privileged names a group twice",
+        ),
     ],
 )
 def test_bad_v1_kwargs(kwargs, match):
@@ -390,6 +435,8 @@ def test_unknown_version_names_the_allowed_ones():
 def test_v1_options_are_refused_by_v0():
     with pytest.raises(ValueError, match="budget_s is a MilliGait-v1 option"):
         gym.make("MilliGait-v0", budget_s=10.0)
+    with pytest.raises(ValueError, match="hide_privileged is a MilliGait-v1 option"):
+        gym.make("MilliGait-v0", obs_mode="privileged", hide_privileged=("course",))
     with pytest.raises(ValueError, match="obs_mode must be one of 'blind', 'privileged'"):
         gym.make("MilliGait-v0", obs_mode="tracked")
     with pytest.raises(TypeError, match="v1's random_course_spec must be"):

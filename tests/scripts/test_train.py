@@ -274,6 +274,37 @@ def test_a_privileged_critic_run_trains_on_privileged_lanes_and_acts_on_tracked_
     assert proc.returncode == 2 and "--critic cannot change" in proc.stderr
 
 
+def test_a_run_that_hid_privileged_groups_plays_without_them(tmp_path):
+    import numpy as np
+
+    from milligym.agents.sb3_policy import SB3Policy
+    from milligym.envs.sensing import hidden_features
+    from milligym.envs.task import TaskConfig
+
+    argv = ["--env-id", "MilliGait-v1", "--warm-start", "none", "--env-kwargs"]
+    argv += ["obs_mode='privileged'", "hide_privileged=('robot',)"]
+    proc = _train(tmp_path, *argv, "--total-timesteps", "128", "--hp", "n_steps=32", name="hid")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    run = tmp_path / "hid"
+    # on the whole privileged observation it zeroes what it was trained without
+    whole = TaskConfig(version="v1", robot="biped", obs_mode="privileged").resolved()
+    policy = SB3Policy(whole, run)
+    hidden = np.isin(whole.obs_names, hidden_features(("robot",)))
+    assert sorted(policy._hidden) == list(np.flatnonzero(hidden))
+    obs = np.random.default_rng(0).normal(size=(5, len(whole.obs_names))).astype(np.float32)
+    policy.reset(n_envs=5)
+    blanked = obs.copy()
+    blanked[:, hidden] = 0.0
+    np.testing.assert_array_equal(policy.act(obs), policy.act(blanked))
+    assert not np.array_equal(obs, blanked)  # the caller's array is not written
+    # an env that hides what the run saw is refused
+    more = TaskConfig(
+        version="v1", robot="biped", obs_mode="privileged", hide_privileged=("course",)
+    ).resolved()
+    with pytest.raises(ValueError, match=r"trained seeing the privileged groups \['course'\]"):
+        SB3Policy(more, run)
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
