@@ -610,22 +610,9 @@ class GaitTask:
                 ]
             )
         arr = np.array(rows)
-        names = (
-            "true_position_mm",
-            "barrier_distance_mm",
-            "barrier_height_mm",
-            "rough_here_sd_um",
-            "rough_left_mm",
-            "rough_distance_mm",
-            "rough_next_sd_um",
-            "rough_next_length_mm",
-            "surface_cor",
-            "surface_friction",
-            "robot_mass_ratio",
-            "robot_gain_ratio",
-            "robot_stiffness_ratio",
-            "robot_damping_ratio",
-        )
+        # the rows hold the exact position, then the course and the robot groups in order
+        groups = sensing.PRIVILEGED_GROUPS
+        names = ("true_position_mm", *groups["course"], *groups["robot"])
         out = {name: arr[:, k] for k, name in enumerate(names)}
         out["true_progress_mm"] = stats[:, K.S_PROGRESS] * 1e3
         for name in self._hidden:
