@@ -45,6 +45,8 @@ RESUME_FIXED = {
 }
 #: what a run saved before an option existed had instead (its configuration lacks the key)
 RESUME_DEFAULTS = {"critic": "own"}
+#: the same inside the warm start: what a run saved before a warm-start key existed had
+WARM_START_DEFAULTS = {"dagger_rounds": 0}
 #: warm-start choices of ``--warm-start``: a teacher, or ``none`` (train from scratch)
 WARM_STARTS = (*TEACHERS, "none")
 #: the feed-forward actor-critics a warm start clones into and a privileged critic splits
@@ -321,12 +323,19 @@ def check_resume_options(args: Args, saved: dict) -> None:
     for name in given:
         key = RESUME_FIXED[name]
         started_with = saved.get(key, RESUME_DEFAULTS.get(key))
-        if fresh[key] != started_with:
+        if _with_defaults(key, fresh[key]) != _with_defaults(key, started_with):
             raise ValueError(
                 f"--{name.replace('_', '-')} cannot change when resuming (the run was started "
                 f"with {started_with!r}, given {fresh[key]!r}); start a new run with "
                 "--run-name to train differently"
             )
+
+
+def _with_defaults(key: str, value: object) -> object:
+    """A run option with the keys its saved form may lack filled in, for comparison."""
+    if key == "warm_start" and isinstance(value, dict):
+        return {**WARM_START_DEFAULTS, **value}
+    return value
 
 
 def versions() -> dict:

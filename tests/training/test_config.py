@@ -44,3 +44,9 @@ def test_a_run_saved_before_an_option_existed_resumes_with_that_options_old_valu
     check_resume_options(parse_args(["--resume", "old", "--critic", "own"]), saved)
     with pytest.raises(ValueError, match="--critic cannot change .*started with 'own'"):
         check_resume_options(parse_args(["--resume", "old", "--critic", "privileged"]), saved)
+    # a warm start saved before --dagger-rounds existed had none
+    saved = resolve(parse_args(["--robot", "quadruped"]))
+    assert "dagger_rounds" not in saved["warm_start"]
+    check_resume_options(parse_args(["--resume", "old", "--dagger-rounds", "0"]), saved)
+    with pytest.raises(ValueError, match="--dagger-rounds cannot change"):
+        check_resume_options(parse_args(["--resume", "old", "--dagger-rounds", "1"]), saved)
