@@ -1,5 +1,7 @@
 """analysis.gait_map: the regime rules that pick the baselines' optimal drives."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -84,12 +86,18 @@ def test_a_failed_lane_leaves_its_cell_out_and_the_regimes_intact(monkeypatch):
     assert "contact paradox" in hurt.failures[0]["error"]
     assert hurt.summary()["failures"] == hurt.failures
     assert np.all(np.isfinite(hurt.speed_mps)) and np.all(np.isfinite(hurt.jump_m))
-    masks, clean_masks = hurt.regime_masks(), clean.regime_masks()
+    masks = hurt.regime_masks()
     assert not masks["hopping"][:, 1].any() and not masks["running"][:, 1].any()
     keep = np.ones(4, dtype=bool)
     keep[1] = False
-    for name in ("hopping", "running"):
-        np.testing.assert_array_equal(masks[name][:, keep], clean_masks[name][:, keep])
+    # the other cells' lanes are untouched, and their regimes are the clean map's with the
+    # failed cells left out (the regime thresholds - half the largest hop, twice the
+    # fastest hop - are taken over the usable cells, so they may move with the failure)
+    np.testing.assert_array_equal(hurt.speed_mps[:, keep], clean.speed_mps[:, keep])
+    np.testing.assert_array_equal(hurt.jump_m[:, keep], clean.jump_m[:, keep])
+    clean_without = dataclasses.replace(clean, failed_seeds=hurt.failed_seeds)
+    for name, mask in clean_without.regime_masks().items():
+        np.testing.assert_array_equal(masks[name], mask)
     assert hurt.optimal_hopping is not None and hurt.optimal_hopping.frequency_hz == 3.0
 
 
