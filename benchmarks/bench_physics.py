@@ -40,7 +40,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import hashlib
 import json
 import math
 import os
@@ -60,6 +59,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import solve_ivp_model  # noqa: E402
 
 import milligym  # noqa: E402
+from milligym._provenance import source_fingerprint  # noqa: E402
 from milligym.physics import (  # noqa: E402
     BatchSimulator,
     Robot,
@@ -857,15 +857,6 @@ sim.advance(2.0, 160.0, 0.5)
 t2 = time.perf_counter()
 print(json.dumps({"import_s": t1 - t0, "first_period_s": t2 - t1, "total_s": t2 - t0}))
 """
-
-
-def source_fingerprint() -> str:
-    """Hash of milligym's Python sources (numba's cache is invalidated when they change)."""
-    digest = hashlib.sha256()
-    for path in sorted(Path(milligym.__file__).parent.rglob("*.py")):
-        digest.update(path.name.encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()[:12]
 
 
 def _jit_subprocess(cache_dir: str | None) -> dict:

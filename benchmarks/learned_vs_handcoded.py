@@ -34,6 +34,11 @@ depend on the sensing and is played once per robot and randomisation.
 ``--shifted`` draws the courses from :data:`SHIFTED_COURSES` instead of the robot's own
 ``RandomCourseSpec``: more, higher barriers, longer rough stretches and patches - courses
 no policy was trained or tuned on. Writes ``--out`` (JSON) and prints a Markdown table.
+
+``--cache FILE`` keeps the reference episodes (the hand-coded policies, the constant drive
+and its search, the oracle) by task, seeds and policy, so a benchmark of new runs on the
+same episodes plays only the runs (:mod:`milligym.agents.reference_cache`: a file made by
+other milligym code or data, or on another CPU, is refused with a message).
 """
 
 from __future__ import annotations
@@ -42,6 +47,7 @@ import argparse
 import json
 import time
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -49,6 +55,7 @@ import numpy as np
 from milligym._io import atomic_write_json
 from milligym.agents import make_policy
 from milligym.agents.play import play
+from milligym.agents.reference_cache import ReferenceCache, options_key
 from milligym.agents.scores import mean_ci, normalized_score_ci
 from milligym.envs.robot_tasks import ROBOT_TASKS
 from milligym.envs.sensing import privileged_kwargs
@@ -106,16 +113,22 @@ def policy_row(episodes, reference) -> dict:
     return row
 
 
-def tuned_constant_drive(kwargs: dict, seeds, tuning_seeds: int) -> tuple[str, object] | None:
-    """(label, episodes on ``seeds``) of the best constant drive found on ``tuning_seeds``
-    of the baselines' tuning seeds (``None`` for 0)."""
+def constant_drive_task(kwargs: dict) -> dict:
+    """The options a constant drive's episodes depend on: a constant drive observes
+    nothing, so not the sensing."""
+    return {k: v for k, v in kwargs.items() if k not in ("obs_mode", "sensor_noise")}
+
+
+def tuned_constant_drive(dynamics: dict, seeds, tuning_seeds: int) -> tuple[str, object] | None:
+    """(label, episodes on ``seeds``) of the best constant drive of the task ``dynamics``
+    (:func:`constant_drive_task`) found on ``tuning_seeds`` of the baselines' tuning seeds
+    (``None`` for 0)."""
     if tuning_seeds <= 0:
         return None
     from milligym import seeds as seed_ranges
     from milligym.agents.play import play_constant
     from milligym.agents.scores import best_fixed_drive
 
-    dynamics = {k: v for k, v in kwargs.items() if k not in ("obs_mode", "sensor_noise")}
     tuning = range(seed_ranges.TUNING_SEED_BASE, seed_ranges.TUNING_SEED_BASE + tuning_seeds)
     drive, _, _ = best_fixed_drive(dynamics, tuning)
     episodes = play_constant(np.asarray([drive]), dynamics, seeds)[tuple(map(float, drive))]
@@ -131,15 +144,22 @@ def evaluate(
     best_fixed_seeds: int = 0,
     progress=print,
     oracle: bool = False,
+    cache: ReferenceCache | None = None,
 ) -> list:
+    """One entry (dict) per robot of ``runs``, sensing of ``modes`` and randomisation.
+
+    ``cache`` keeps the references (hand-coded policies, constant drive, oracle) by what
+    determines them; without one they are kept for this call only (the constant drive
+    and the oracle do not depend on the sensing, so each is played once per robot and
+    randomisation)."""
+    cache = ReferenceCache(None) if cache is None else cache
     by_robot: dict[str, list[Path]] = {}
     for run in runs:
         by_robot.setdefault(run_robot(run), []).append(Path(run))
     seeds = range(seed_base, seed_base + episodes)
     out = []
+    span = (seeds.start, seeds.stop)
     for robot, robot_runs in by_robot.items():
-        constant: dict[bool, tuple | None] = {}
-        oracle_played: dict[bool, object] = {}
         for mode in modes:
             for randomize in (False, True):
                 kwargs = {"version": "v1", "robot": robot, "obs_mode": mode, "randomize": randomize}
@@ -148,18 +168,31 @@ def evaluate(
                 config = TaskConfig(**kwargs).resolved()
                 name = f"{robot}/{mode}/{'randomized' if randomize else 'nominal'}"
                 started = time.perf_counter()
-                played = {p: play(make_policy(p, config), kwargs, seeds) for p in HAND_CODED}
-                if randomize not in constant:
-                    constant[randomize] = tuned_constant_drive(kwargs, seeds, best_fixed_seeds)
-                if constant[randomize] is not None:
-                    label, fixed_episodes = constant[randomize]
+                played = {
+                    p: cache.get(
+                        ("hand-coded", p, options_key(kwargs), span),
+                        partial(play, make_policy(p, config), kwargs, seeds),
+                    )
+                    for p in HAND_CODED
+                }
+                dynamics = constant_drive_task(kwargs)
+                constant = cache.get(
+                    ("best-fixed", options_key(dynamics), span, best_fixed_seeds),
+                    partial(tuned_constant_drive, dynamics, seeds, best_fixed_seeds),
+                )
+                if constant is not None:
+                    label, fixed_episodes = constant
                     played[label] = fixed_episodes
-                if oracle and randomize not in oracle_played:
+                if oracle:
                     privileged = privileged_kwargs(kwargs)
-                    oracle_played[randomize] = play(
-                        make_policy("oracle", TaskConfig(**privileged).resolved()),
-                        privileged,
-                        seeds,
+                    oracle_episodes = cache.get(
+                        ("oracle", options_key(privileged), span),
+                        partial(
+                            play,
+                            make_policy("oracle", TaskConfig(**privileged).resolved()),
+                            privileged,
+                            seeds,
+                        ),
                     )
                 # a run plays the sensing it was trained with (other modes observe other
                 # quantities)
@@ -174,12 +207,12 @@ def evaluate(
                         played[str(run)].returns - played[strongest].returns
                     )
                 if oracle:
-                    rows["oracle"] = policy_row(oracle_played[randomize], played["reactive"])
+                    rows["oracle"] = policy_row(oracle_episodes, played["reactive"])
                     for run in mode_runs:
                         rows[str(run)]["normalized"] = normalized_score_ci(
                             played[str(run)].returns,
                             played[strongest].returns,
-                            oracle_played[randomize].returns,
+                            oracle_episodes.returns,
                         )
                 means = [rows[str(r)]["return"]["mean"] for r in mode_runs]
                 entry = {
@@ -274,6 +307,13 @@ def main(argv=None) -> int:
         help="play the planning oracle too and give the normalised scores (default: on)",
     )
     parser.add_argument("--out", type=Path, default=None, help="JSON file to write")
+    parser.add_argument(
+        "--cache",
+        type=Path,
+        default=None,
+        help="keep the reference episodes (hand-coded, constant drive, oracle) in this file "
+        "across runs; one made by other code or on another machine is refused",
+    )
     args = parser.parse_args(argv)
     from milligym import seeds as seed_ranges
 
@@ -286,6 +326,10 @@ def main(argv=None) -> int:
         parser.error(str(error))
     if args.best_fixed_seeds < 0:
         parser.error(f"--best-fixed-seeds must be 0 or positive, got {args.best_fixed_seeds}")
+    try:
+        cache = ReferenceCache(args.cache)
+    except ValueError as error:
+        parser.error(f"--cache {error}")
     entries = evaluate(
         args.runs,
         args.episodes,
@@ -294,6 +338,7 @@ def main(argv=None) -> int:
         args.shifted,
         args.best_fixed_seeds,
         oracle=args.oracle,
+        cache=cache,
     )
     text = markdown(entries)
     print(text)

@@ -30,6 +30,7 @@ import numpy as np
 
 from milligym._io import atomic_write_json
 from milligym.agents.play import Episodes, play, play_constant
+from milligym.agents.reference_cache import ReferenceCache
 from milligym.agents.registry import make_policy
 from milligym.analysis.gait_map import load_optimal, optimal_excitations
 from milligym.envs.actions import grid_values
@@ -290,23 +291,21 @@ def run_suite(
     entries,
     policies=HAND_CODED,
     progress: bool = True,
-    cache: Path | None = None,
+    cache: Path | ReferenceCache | None = None,
     **kw,
 ) -> list[EntryResult]:
     """:func:`evaluate_entry` for every entry, sharing the references between entries
-    with equal dynamics; ``cache`` keeps them in a pickle file across runs."""
-    import pickle
-
-    shared: dict = {}
-    if cache is not None and Path(cache).is_file():
-        shared = pickle.loads(Path(cache).read_bytes())
+    with equal dynamics; ``cache`` keeps them in a file across runs (a
+    :class:`~milligym.agents.reference_cache.ReferenceCache`: one made by other code or
+    on another machine raises ``ValueError``)."""
+    store = cache if isinstance(cache, ReferenceCache) else ReferenceCache(cache)
     results = []
     for entry in entries:
         started = time.perf_counter()
-        known = entry.dynamics_key in shared
-        res = evaluate_entry(entry, policies, shared=shared, **kw)
-        if cache is not None and not known:
-            Path(cache).write_bytes(pickle.dumps(shared))
+        known = entry.dynamics_key in store
+        res = evaluate_entry(entry, policies, shared=store.entries, **kw)
+        if not known:
+            store.save()
         results.append(res)
         if progress:
             row = res.row()
@@ -354,7 +353,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--robot", action="append", help="only these robots")
     parser.add_argument("--out", type=Path, default=None, help="write the results as JSON")
     parser.add_argument(
-        "--cache", type=Path, default=None, help="keep the oracle / best-fixed episodes here"
+        "--cache",
+        type=Path,
+        default=None,
+        help="keep the oracle / best-fixed episodes in this file across runs",
     )
     parser.add_argument(
         "--references-only", action="store_true", help="measure only oracle and best fixed"
@@ -367,7 +369,11 @@ def main(argv: list[str] | None = None) -> int:
         entries = tuple(
             SuiteEntry(e.name, e.env_kwargs, e.seed_base, args.episodes) for e in entries
         )
-    results = run_suite(entries, () if args.references_only else HAND_CODED, cache=args.cache)
+    try:
+        cache = ReferenceCache(args.cache)
+    except ValueError as error:
+        parser.error(f"--cache {error}")
+    results = run_suite(entries, () if args.references_only else HAND_CODED, cache=cache)
     if args.out is not None:
         atomic_write_json(args.out, [asdict(r) for r in results])
     if not args.references_only:

@@ -1,6 +1,7 @@
 """train.py smoke runs (a few hundred steps per algorithm), resume, and evaluate on it."""
 
 import json
+import pickle
 import subprocess
 import sys
 from pathlib import Path
@@ -185,30 +186,50 @@ def test_v1_warm_started_run_clones_acts_on_the_palette_and_resumes(tmp_path):
     steps = np.load(run / "eval" / "evaluations.npz")["timesteps"]
     assert steps[0] == 0 and list(steps[1:]) == [128, 256]  # the clone itself is evaluated
     # the learned-vs-hand-coded benchmark plays it beside the tuned switchers
-    out = tmp_path / "bench.json"
-    bench = subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "benchmarks" / "learned_vs_handcoded.py"),
-            "--runs",
-            str(run),
-            "--episodes",
-            "3",
-            "--modes",
-            "tracked",
-            "--shifted",
-            "--best-fixed-seeds",
-            "1",
-            "--out",
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=600,
-        cwd=tmp_path,
-    )
+    out, cache = tmp_path / "bench.json", tmp_path / "refs.pkl"
+
+    def benchmark(out):
+        return subprocess.run(
+            [
+                sys.executable,
+                str(ROOT / "benchmarks" / "learned_vs_handcoded.py"),
+                "--runs",
+                str(run),
+                "--episodes",
+                "3",
+                "--modes",
+                "tracked",
+                "--shifted",
+                "--best-fixed-seeds",
+                "1",
+                "--out",
+                str(out),
+                "--cache",
+                str(cache),
+            ],
+            capture_output=True,
+            text=True,
+            timeout=600,
+            cwd=tmp_path,
+        )
+
+    bench = benchmark(out)
     assert bench.returncode == 0, bench.stderr[-2000:]
     entries = json.loads(out.read_text())["entries"]
+    # its references are kept: a second benchmark of the run on the same episodes plays
+    # them from the cache (nothing new written) and reports the same figures
+    kept = cache.read_bytes()
+    kinds = sorted(key[0] for key in pickle.loads(kept)["entries"])
+    assert kinds == ["best-fixed"] * 2 + ["hand-coded"] * 4 + ["oracle"] * 2
+    bench = benchmark(tmp_path / "again.json")
+    assert bench.returncode == 0, bench.stderr[-2000:]
+    assert cache.read_bytes() == kept
+    again = json.loads((tmp_path / "again.json").read_text())["entries"]
+
+    def references(entries):
+        return [{k: v for k, v in e["policies"].items() if k != str(run)} for e in entries]
+
+    assert references(again) == references(entries)
     assert [e["entry"] for e in entries] == ["biped/tracked/nominal", "biped/tracked/randomized"]
     names = set(entries[0]["policies"])
     fixed = [n for n in names if n.startswith("best fixed (")]
