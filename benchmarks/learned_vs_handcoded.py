@@ -102,6 +102,18 @@ def run_sensing(run: Path) -> str:
     return run_config(run).get("env_kwargs", {}).get("obs_mode", "tracked")
 
 
+#: options of a run's task that change only what it observes, not the episodes (the same
+#: seeds give the same robots, courses, noise and dynamics): a run plays with its own
+OBSERVATION_OPTIONS = ("history_length",)
+
+
+def run_observation(run: Path) -> dict:
+    """The run's :data:`OBSERVATION_OPTIONS` (a model expects the observation it was
+    trained on)."""
+    env_kwargs = run_config(run).get("env_kwargs", {})
+    return {k: env_kwargs[k] for k in OBSERVATION_OPTIONS if k in env_kwargs}
+
+
 def policy_row(episodes, reference) -> dict:
     row = {
         "return": mean_ci(episodes.returns),
@@ -198,7 +210,10 @@ def evaluate(
                 # quantities)
                 mode_runs = [r for r in robot_runs if run_sensing(r) == mode]
                 for run in mode_runs:
-                    played[str(run)] = play(make_policy(str(run), config), kwargs, seeds)
+                    observed = {**kwargs, **run_observation(run)}
+                    played[str(run)] = play(
+                        make_policy(str(run), TaskConfig(**observed).resolved()), observed, seeds
+                    )
                 rows = {p: policy_row(e, played["reactive"]) for p, e in played.items()}
                 hand_coded = [p for p in played if p not in {str(r) for r in mode_runs}]
                 strongest = max(hand_coded, key=lambda p: rows[p]["return"]["mean"])

@@ -280,6 +280,30 @@ def test_the_privileged_observation_begins_with_the_tracked_one():
         b, *_ = privileged.step(action)
 
 
+def test_the_history_length_changes_the_observation_only():
+    """The same seeds give the same episodes whatever the camera history (the benchmark
+    plays a run trained with another ``history_length`` on the references' episodes)."""
+    kwargs = {"obs_mode": "tracked", "randomize": True}
+    short, long = (gym.make("MilliGait-v1", **kwargs, history_length=h) for h in (4, 8))
+    names = (short.unwrapped.config.obs_names, long.unwrapped.config.obs_names)
+    common = [n for n in names[0] if n in names[1]]
+    assert len(names[1]) == len(names[0]) + 4 and len(common) == len(names[0])
+    pick = [[list(n).index(c) for c in common] for n in names]
+    a, _ = short.reset(seed=5)
+    b, _ = long.reset(seed=5)
+    lags_filled = False
+    for step in range(20):
+        np.testing.assert_array_equal(a[pick[0]], b[pick[1]])
+        lags_filled |= bool(b[list(names[1]).index("camera_progress_lag8_mm")] != 0.0)
+        drive = (216.4, 120.0) if step % 6 < 4 else (15.0, 160.0)
+        action = short.unwrapped.to_normalized(*drive)
+        (a, ra, ta, *_), (b, rb, tb, *_) = short.step(action), long.step(action)
+        assert ra == rb and ta == tb
+        if ta:
+            break
+    assert lags_filled  # the long history was really longer
+
+
 def test_the_privileged_groups_partition_the_privileged_features():
     from milligym.envs.sensing import PRIVILEGED_GROUPS, hidden_features, privileged_features
 
