@@ -9,11 +9,15 @@ policy, the task's options, the seeds), and bound to what the key cannot name: m
 code and data and the CPU numba compiles for (:mod:`milligym._provenance`). A file made
 by other code or on another CPU is refused with a message, never silently reused or
 overwritten; a reference computed once is written at once (atomically), so an
-interrupted benchmark keeps what it had played.
+interrupted benchmark keeps what it had played. Several processes may share one file
+(e.g. benchmarks of different runs at once): each write holds an exclusive lock on a
+sidecar ``<file>.lock`` and merges what the others wrote since, so no entry is lost, and
+a key another process has written meanwhile is read, not computed again.
 """
 
 from __future__ import annotations
 
+import contextlib
 import pickle
 from collections.abc import Callable, Hashable
 from pathlib import Path
@@ -21,6 +25,11 @@ from typing import Any
 
 from milligym._io import atomic_write_bytes
 from milligym._provenance import CODE_AND_DATA_SUFFIXES, machine_fingerprint, source_fingerprint
+
+try:  # POSIX; elsewhere the file is written without a lock (one writer at a time)
+    import fcntl
+except ImportError:  # pragma: no cover - not on the platforms CI runs
+    fcntl = None
 
 #: the layout of the file; a new layout is refused by older code and vice versa
 CACHE_FORMAT = 1
@@ -75,17 +84,50 @@ class ReferenceCache:
         return key in self.entries
 
     def get(self, key: Hashable, compute: Callable[[], Any]) -> Any:
-        """The cached value of ``key``; else ``compute()``, kept and written at once."""
+        """The cached value of ``key``; else ``compute()``, kept and written at once.
+
+        A key missing here is first looked up in the file (another process sharing it
+        may have written it since this cache was opened)."""
+        if key not in self.entries and self.path is not None:
+            with self._locked():
+                self._merge_from_file()
         if key not in self.entries:
             self.entries[key] = compute()
             self.save()
         return self.entries[key]
 
     def save(self) -> None:
-        """Write every entry (atomically; nothing for an in-memory cache)."""
-        if self.path is not None:
+        """Write every entry, merged with what other processes wrote to the file since
+        (under the file's lock, atomically; nothing for an in-memory cache). Raises
+        ``ValueError`` if the file was replaced meanwhile by one this cache refuses."""
+        if self.path is None:
+            return
+        with self._locked():
+            self._merge_from_file()
             payload = {"provenance": self.provenance, "entries": self.entries}
             atomic_write_bytes(self.path, pickle.dumps(payload))
+
+    def _merge_from_file(self) -> None:
+        """Add the file's entries that this cache lacks (a key's value is the same
+        wherever it was computed: the provenance binds code, data and CPU)."""
+        if self.path.exists():
+            for key, value in self._load(self.path).items():
+                self.entries.setdefault(key, value)
+
+    @contextlib.contextmanager
+    def _locked(self):
+        """An exclusive lock on ``<file>.lock`` for as long as the block runs."""
+        if fcntl is None:
+            yield
+            return
+        lock_path = self.path.with_name(self.path.name + ".lock")
+        lock_path.parent.mkdir(parents=True, exist_ok=True)
+        with open(lock_path, "a") as handle:
+            fcntl.flock(handle, fcntl.LOCK_EX)
+            try:
+                yield
+            finally:
+                fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def options_key(kwargs: dict) -> str:

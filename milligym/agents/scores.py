@@ -236,20 +236,20 @@ def evaluate_entry(
     entry: SuiteEntry,
     policies: tuple[str, ...] = HAND_CODED,
     *,
-    shared: dict | None = None,
+    shared: ReferenceCache | None = None,
     fixed_kwargs: dict | None = None,
 ) -> EntryResult:
     """Every named policy, the best fixed drive and the oracle on one suite entry.
 
-    ``shared`` caches the oracle's and the fixed drive's episodes between entries with
-    the same :attr:`SuiteEntry.dynamics_key` (they do not depend on the sensing).
+    ``shared`` keeps the oracle's and the fixed drive's episodes for entries with the
+    same :attr:`SuiteEntry.dynamics_key` (they do not depend on the sensing): computed
+    once per key, and written at once if the cache has a file.
     """
-    shared = {} if shared is None else shared
+    shared = ReferenceCache(None) if shared is None else shared
     seeds = list(entry.seeds)
-    key = entry.dynamics_key
-    if key not in shared:
-        shared[key] = references(entry, fixed_kwargs)
-    oracle, drive, fixed, search = shared[key]
+    oracle, drive, fixed, search = shared.get(
+        entry.dynamics_key, lambda: references(entry, fixed_kwargs)
+    )
     config = TaskConfig(**entry.env_kwargs).resolved()
     episodes: dict[str, Episodes] = {}
     for name in policies:
@@ -302,10 +302,7 @@ def run_suite(
     results = []
     for entry in entries:
         started = time.perf_counter()
-        known = entry.dynamics_key in store
-        res = evaluate_entry(entry, policies, shared=store.entries, **kw)
-        if not known:
-            store.save()
+        res = evaluate_entry(entry, policies, shared=store, **kw)
         results.append(res)
         if progress:
             row = res.row()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import pickle
 import re
 
@@ -36,6 +37,58 @@ def test_an_in_memory_cache_writes_nothing(tmp_path, monkeypatch):
     assert cache.get("k", lambda: 3) == 3
     cache.save()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_two_caches_sharing_a_file_keep_each_others_entries(tmp_path):
+    # two benchmarks opened the same file before either wrote: the second write merges
+    # the first's entry instead of replacing the file with its own
+    path = tmp_path / "refs.pkl"
+    first, second = ReferenceCache(path), ReferenceCache(path)
+    first.get("a", lambda: 1)
+    second.get("b", lambda: 2)
+    assert ReferenceCache(path).entries == {"a": 1, "b": 2}
+
+
+def test_a_key_another_process_wrote_meanwhile_is_read_not_computed(tmp_path):
+    path = tmp_path / "refs.pkl"
+    first, second = ReferenceCache(path), ReferenceCache(path)
+    first.get("a", lambda: 1)
+
+    def must_not_run():
+        raise AssertionError("recomputed a reference the file already holds")
+
+    assert second.get("a", must_not_run) == 1
+
+
+def _write_keys(path, prefix, n):
+    cache = ReferenceCache(path)
+    for k in range(n):
+        cache.get(f"{prefix}{k}", lambda k=k: k)
+
+
+def test_processes_writing_one_file_at_once_lose_no_entry(tmp_path):
+    path = tmp_path / "refs.pkl"
+    context = multiprocessing.get_context("fork")
+    workers = [context.Process(target=_write_keys, args=(path, p, 25)) for p in "xyz"]
+    for worker in workers:
+        worker.start()
+    for worker in workers:
+        worker.join(60)
+        assert worker.exitcode == 0
+    entries = ReferenceCache(path).entries
+    assert sorted(entries) == sorted(f"{p}{k}" for p in "xyz" for k in range(25))
+
+
+def test_a_file_replaced_by_a_foreign_cache_is_not_overwritten_by_a_save(tmp_path):
+    path = tmp_path / "refs.pkl"
+    cache = ReferenceCache(path)
+    cache.get("a", lambda: 1)
+    foreign = {**reference_cache.current_provenance(), "cpu": "elsewhere"}
+    path.write_bytes(pickle.dumps({"provenance": foreign, "entries": {"k": 1}}))
+    before = path.read_bytes()
+    with pytest.raises(ValueError, match="cpu 'elsewhere'"):
+        cache.get("b", lambda: 2)
+    assert path.read_bytes() == before
 
 
 @pytest.mark.parametrize("field", ["milligym_files", "cpu", "format"])
