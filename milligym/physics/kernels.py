@@ -32,6 +32,7 @@ steps aligned to forcing switches and localises sign changes by bisection.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
@@ -2174,6 +2175,30 @@ WI_KIND, WI_CON, WI_PIV, WI_ROWC, WI_ROWD, WI_MISC, WI_SUGG = 0, 1, 2, 3, 4, 5, 
 SG_NWI = 7
 
 
+class SagStatic(NamedTuple):
+    """The static arrays of a sagittal table (``SagArrays`` in sagittal_tables.py: its
+    scalars, per-coordinate vectors and contact geometry), without the per-slot ones.
+
+    The contact decisions, impacts, RK4 steps and statistics read only these and take
+    them as this tuple (``tbs``) instead of the whole table: numba passes every array of
+    an argument unpacked (pointer, shape, strides), so a call with the table's 22 arrays
+    pushed about 250 words, with these six about 60 (docs/performance.md). The fields are
+    the table's own arrays (no copy) under the same names, so a function reads ``tb.sf``
+    alike from either."""
+
+    sf: np.ndarray
+    si: np.ndarray
+    sv: np.ndarray
+    svi: np.ndarray
+    cg: np.ndarray
+    cgi: np.ndarray
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _sg_static(tb):
+    return SagStatic(tb.sf, tb.si, tb.sv, tb.svi, tb.cg, tb.cgi)
+
+
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _sg_cmode(code, c):
     return (code >> (2 * c)) & 3
@@ -3333,9 +3358,10 @@ def sag_fill_slot_events(tb, r, s):
     """Fill slot s of table r's event rows (tb.cevr), their modal projections (tb.cevp)
     and |lambda_j| (tb.cabsl, the scalar abs the searches used to take per piece): what
     the piece loop needs of its event functions that does not depend on the state."""
+    tbs = _sg_static(tb)
     ws = np.zeros((SG_NWS, SG_W))
     wi = np.zeros((SG_NWI, SG_W), np.int64)
-    nfn = _sg_event_list(tb, r, tb.ccode[r, s], tb.sf[r, SS_MU], wi)
+    nfn = _sg_event_list(tbs, r, tb.ccode[r, s], tb.sf[r, SS_MU], wi)
     _sg_event_rows(tb, r, s, nfn, tb.sf[r, SS_MU], ws, wi, tb.cevr[r, s])
     dd = tb.cint[r, s, CI_D]
     nt = tb.cint[r, s, CI_NT]
@@ -3982,6 +4008,7 @@ def _sg_time_split(tb, r, code, length, x, i, stats):
 def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, wc, wi, omega):
     """Advance lane i to t_stop under the constant command XS_VCMD; returns a status,
     SG_NEED_CONFIG (state untouched at the start of the piece) or _SG_TUMBLE."""
+    tbs = _sg_static(tb)
     r = ix[i, IS_ROBOT]
     nq = tb.si[r, SI_NQ]
     vcmd = x[i, XS_VCMD]
@@ -4010,7 +4037,7 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
             x[i, XS_T] = t_stop
             return OK
         code = ix[i, IS_CODE]
-        nfn = _sg_event_list(tb, r, code, mu, wi)
+        nfn = _sg_event_list(tbs, r, code, mu, wi)
         t_event = horizon
         kind = SE_NONE
         ev_c = -1
@@ -4082,7 +4109,7 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                     _sg_z_at(tb, r, s, dd, nt, ws, wc, tau, z, zd)
                     _sg_q_from_z(tb, r, s, rr, nq, z, zd, ws[SW_RHO], ws[SW_QS], ws[SW_QDS])
                     _sg_record(
-                        tb,
+                        tbs,
                         r,
                         code,
                         ws[SW_QS],
@@ -4133,9 +4160,9 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
             for k in range(nq):
                 s0[k] = q[k]
                 s0[nq + k] = qd[k]
-            _sg_event_values(tb, r, code, s0, vcmd, exact_kin, mu, ground, nfn, ws, wm, wi, prev)
+            _sg_event_values(tbs, r, code, s0, vcmd, exact_kin, mu, ground, nfn, ws, wm, wi, prev)
             for k in range(nfn):
-                tol[k] = 1e-12 * (abs(prev[k]) + _sg_event_scale(tb, r, wi[WI_KIND, k]))
+                tol[k] = 1e-12 * (abs(prev[k]) + _sg_event_scale(tbs, r, wi[WI_KIND, k]))
                 if t_begin == 0.0 and prev[k] < -1e3 * tol[k] and kind == SE_NONE:
                     kind = wi[WI_KIND, k]
                     ev_c = wi[WI_CON, k]
@@ -4145,9 +4172,9 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                 hs = min(hstep, horizon - tau)
                 if horizon - tau - hs < 1e-3 * hstep:
                     hs = horizon - tau
-                _sg_rk4_step(tb, r, code, s0, vcmd, exact_kin, mu, hs, snew, ws, wm, wi)
+                _sg_rk4_step(tbs, r, code, s0, vcmd, exact_kin, mu, hs, snew, ws, wm, wi)
                 _sg_event_values(
-                    tb, r, code, snew, vcmd, exact_kin, mu, ground, nfn, ws, wm, wi, vals
+                    tbs, r, code, snew, vcmd, exact_kin, mu, ground, nfn, ws, wm, wi, vals
                 )
                 best = hs
                 for k in range(nfn):
@@ -4157,10 +4184,10 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                         for _ in range(60):
                             mid = 0.5 * (lo + hi)
                             _sg_rk4_step(
-                                tb, r, code, s0, vcmd, exact_kin, mu, mid, ws[SW_QS], ws, wm, wi
+                                tbs, r, code, s0, vcmd, exact_kin, mu, mid, ws[SW_QS], ws, wm, wi
                             )
                             _sg_event_values(
-                                tb,
+                                tbs,
                                 r,
                                 code,
                                 ws[SW_QS],
@@ -4184,7 +4211,7 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                             ev_c = wi[WI_CON, k]
                     prev[k] = vals[k]
                 if kind != SE_NONE:
-                    _sg_rk4_step(tb, r, code, s0, vcmd, exact_kin, mu, best, snew, ws, wm, wi)
+                    _sg_rk4_step(tbs, r, code, s0, vcmd, exact_kin, mu, best, snew, ws, wm, wi)
                     hs = best
                 # sensing by the trapezoid rule over the step
                 psi_a = x[i, XS_PH] + omega * (t_now + tau - x[i, XS_PHT])
@@ -4208,10 +4235,10 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                     while t_s <= t_now + tau + hs and stats[i, S_REC] < rec.shape[0]:
                         sub = max(t_s - t_now - tau, 0.0)
                         _sg_rk4_step(
-                            tb, r, code, s0, vcmd, exact_kin, mu, sub, ws[SW_QS], ws, wm, wi
+                            tbs, r, code, s0, vcmd, exact_kin, mu, sub, ws[SW_QS], ws, wm, wi
                         )
                         _sg_record(
-                            tb,
+                            tbs,
                             r,
                             code,
                             ws[SW_QS][:nq],
@@ -4229,18 +4256,18 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                 for k in range(2 * nq):
                     s0[k] = snew[k]
                 _sg_note_heights(
-                    tb, r, code, s0[:nq], s0[nq : 2 * nq], exact_kin, ground, x, i, stats, ws
+                    tbs, r, code, s0[:nq], s0[nq : 2 * nq], exact_kin, ground, x, i, stats, ws
                 )
             if kind != SE_NONE:
                 t_event = tau
             if kind != SE_NONE and kind != SE_TUMBLE:
                 ev_mask = 1 << ev_c
                 _sg_event_values(
-                    tb, r, code, s0, vcmd, exact_kin, mu, ground, nfn, ws, wm, wi, vals
+                    tbs, r, code, s0, vcmd, exact_kin, mu, ground, nfn, ws, wm, wi, vals
                 )
                 for k in range(nfn):
                     if wi[WI_KIND, k] == kind and abs(vals[k]) <= 1e-9 * _sg_event_scale(
-                        tb, r, kind
+                        tbs, r, kind
                     ):
                         ev_mask |= 1 << wi[WI_CON, k]
             if kind == SE_NONE:
@@ -4258,12 +4285,12 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
                         stats[i, S_COM_MAX] = com
                     if com > x[i, XS_CYC_APEX]:
                         x[i, XS_CYC_APEX] = com
-        _sg_time_split(tb, r, code, t_event, x, i, stats)
+        _sg_time_split(tbs, r, code, t_event, x, i, stats)
         if kind == SE_NONE:
             x[i, XS_T] = t_stop
         else:
             x[i, XS_T] = t_now + t_event
-        _sg_note_heights(tb, r, code, q, qd, exact_kin, ground, x, i, stats, ws)
+        _sg_note_heights(tbs, r, code, q, qd, exact_kin, ground, x, i, stats, ws)
         finite = True
         for k in range(nq):
             if not (math.isfinite(q[k]) and math.isfinite(qd[k])):
@@ -4289,7 +4316,7 @@ def _sg_run_interval(tb, x, ix, i, t_stop, stats, rec, evlog, opts, ws, wm, we, 
             burst_t0 = t_abs
             burst_n = 0
         status = _sg_apply_event(
-            tb,
+            tbs,
             x,
             ix,
             i,
@@ -4321,6 +4348,7 @@ def _sg_at_rest(tb, x, ix, i, vcmd_before, ws, wc):
     """Hop criterion (model.md 10) for modules: every foot on the ground and the deviation
     energy (kinetic + elastic, from the configuration's equilibrium at the old drive level)
     below 0.05^2 of 1/2 sum (2 kappa V)^2 / k. Returns 1 at rest, 0 not, -1 table missing."""
+    tbs = _sg_static(tb)
     r = ix[i, IS_ROBOT]
     code = ix[i, IS_CODE]
     for c in range(tb.si[r, SI_C]):
@@ -4341,7 +4369,7 @@ def _sg_at_rest(tb, x, ix, i, vcmd_before, ws, wc):
     for d in range(dd):
         dev_z[d] = z0[d] - zn[d] - weq[d]
     u_mat = tb.cU[r, s]
-    dev = _sg_kinetic(tb, r, qd)
+    dev = _sg_kinetic(tbs, r, qd)
     for k in range(nq):
         kk_stiff = tb.sv[r, SV_K, k]
         if kk_stiff == 0.0:
@@ -4419,6 +4447,7 @@ def _sg_advance_lane(
 ):
     """Advance lane i by duration_s under a square wave (freq_hz, volt_v), resumable after
     SG_NEED_CONFIG: a fresh call (IS_STARTED == 0) resets the statistics."""
+    tbs = _sg_static(tb)
     r = ix[i, IS_ROBOT]
     exact_kin = int(opts[O_INTEGRATOR]) == SG_RK4_EXACT
     omega = _TWO_PI * freq_hz
@@ -4444,11 +4473,11 @@ def _sg_advance_lane(
             for c in range(NSTAT):
                 stats[i, c] = 0.0
             stats[i, S_DURATION] = duration_s
-            _sg_finish(tb, x, ix, i, stats)
+            _sg_finish(tbs, x, ix, i, stats)
             return
         nq = tb.si[r, SI_NQ]
         _sg_note_heights(
-            tb,
+            tbs,
             r,
             ix[i, IS_CODE],
             x[i, XS_Q : XS_Q + nq],
@@ -4463,18 +4492,18 @@ def _sg_advance_lane(
         theta = x[i, XS_PH]
         level = volt_v if theta < math.pi else -volt_v
         if level != x[i, XS_VCMD]:
-            stats[i, S_ENERGY] += _sg_energy_switch(tb, r, x[i, XS_VCMD], level)
+            stats[i, S_ENERGY] += _sg_energy_switch(tbs, r, x[i, XS_VCMD], level)
             stats[i, S_SWITCHES] += 1.0
             x[i, XS_VCMD] = level
             code = ix[i, IS_CODE]
             st = _sg_settle(
-                tb,
+                tbs,
                 r,
                 x,
                 ix,
                 i,
                 code,
-                _sg_active_mask(tb, r, code),
+                _sg_active_mask(tbs, r, code),
                 level,
                 exact_kin,
                 ws,
@@ -4494,7 +4523,7 @@ def _sg_advance_lane(
         if rec.shape[0] > 0 and opts[O_REC_DT] > 0.0 and stats[i, S_REC] == 0.0:
             if x[i, XS_T] >= opts[O_REC_T0]:
                 _sg_record(
-                    tb,
+                    tbs,
                     r,
                     ix[i, IS_CODE],
                     x[i, XS_Q : XS_Q + nq],
@@ -4568,20 +4597,20 @@ def _sg_advance_lane(
             stats[i, S_DOWN] += 1.0
             if rest == 1:
                 stats[i, S_DOWN_REST] += 1.0
-        stats[i, S_ENERGY] += _sg_energy_switch(tb, r, old, new)
+        stats[i, S_ENERGY] += _sg_energy_switch(tbs, r, old, new)
         stats[i, S_SWITCHES] += 1.0
         x[i, XS_VCMD] = new
         x[i, XS_PH] = 0.0 if up else math.pi
         x[i, XS_PHT] = x[i, XS_T]
         code = ix[i, IS_CODE]
         st = _sg_settle(
-            tb,
+            tbs,
             r,
             x,
             ix,
             i,
             code,
-            _sg_active_mask(tb, r, code),
+            _sg_active_mask(tbs, r, code),
             new,
             exact_kin,
             ws,
@@ -4609,7 +4638,7 @@ def _sg_advance_lane(
         for k in range(nq):
             x[i, XS_QD + k] = 0.0
     x[i, XS_T] = t_end
-    _sg_finish(tb, x, ix, i, stats)
+    _sg_finish(tbs, x, ix, i, stats)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -4715,21 +4744,23 @@ def sag_advance_serial(
 @njit(cache=True, error_model="numpy")
 def sag_mechanical_energy(tb, x, ix, out):
     """Kinetic + elastic + gravitational energy (J) of every lane into out (N,)."""
+    tbs = _sg_static(tb)
     for i in range(x.shape[0]):
         r = ix[i, IS_ROBOT]
         nq = tb.si[r, SI_NQ]
-        out[i] = _sg_mech_energy(tb, r, x[i, XS_Q : XS_Q + nq], x[i, XS_QD : XS_QD + nq])
+        out[i] = _sg_mech_energy(tbs, r, x[i, XS_Q : XS_Q + nq], x[i, XS_QD : XS_QD + nq])
 
 
 @njit(cache=True, error_model="numpy")
 def sag_contact_positions(tb, x, ix, exact, out, ws):
     """Positions (y, z) of every contact of every lane into out (N, SG_NC, 2) (m)."""
+    tbs = _sg_static(tb)
     for i in range(x.shape[0]):
         r = ix[i, IS_ROBOT]
         nq = tb.si[r, SI_NQ]
         for c in range(tb.si[r, SI_C]):
             py, pz, _, _, _, _ = _sg_point(
-                tb, r, c, x[i, XS_Q : XS_Q + nq], x[i, XS_QD : XS_QD + nq], exact, ws[0], ws[1]
+                tbs, r, c, x[i, XS_Q : XS_Q + nq], x[i, XS_QD : XS_QD + nq], exact, ws[0], ws[1]
             )
             out[i, c, 0] = py
             out[i, c, 1] = pz
