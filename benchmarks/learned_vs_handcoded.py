@@ -5,9 +5,10 @@
 Every run folder (``train.py`` output) is played on the held-out seeds ``--seed-base`` ..
 (default 1,000,000, the standard suite's) of each entry of its robot - tracked / onboard
 sensing x randomisation off / on - beside the tuned ``reactive`` and ``planner``
-switchers, all on the same episodes (common random numbers). Runs of the same robot are
-training seeds of one configuration: the table gives each seed's mean return and their
-mean and spread (sd over seeds).
+switchers, all on the same episodes (common random numbers). Runs whose ``config.json``
+agree in everything but the seed are training seeds of one configuration: the table
+gives each run's mean return and, per configuration, their mean and spread (sd over
+seeds); runs of different configurations are never pooled.
 
 Per policy: mean return with its 95 % interval (1.96 sd / sqrt n), the success rate, the
 energy per metre (all episodes' charging energy over all their distance, mJ/mm) and the
@@ -112,6 +113,25 @@ def run_observation(run: Path) -> dict:
     trained on)."""
     env_kwargs = run_config(run).get("env_kwargs", {})
     return {k: env_kwargs[k] for k in OBSERVATION_OPTIONS if k in env_kwargs}
+
+
+#: ``config.json`` fields that differ between training seeds of one configuration
+SEED_FIELDS = ("seed", "train_seed", "versions")
+
+
+def run_configuration(run: Path) -> str:
+    """The run's training configuration: its ``config.json`` without :data:`SEED_FIELDS`
+    (a stable text; runs with the same text are seeds of one configuration)."""
+    config = {k: v for k, v in run_config(run).items() if k not in SEED_FIELDS}
+    return json.dumps(config, sort_keys=True)
+
+
+def seed_groups(runs: list[Path]) -> list[list[Path]]:
+    """``runs`` split by :func:`run_configuration`, in the order of their first run."""
+    groups: dict[str, list[Path]] = {}
+    for run in runs:
+        groups.setdefault(run_configuration(run), []).append(run)
+    return list(groups.values())
 
 
 def policy_row(episodes, reference) -> dict:
@@ -229,29 +249,38 @@ def evaluate(
                             played[strongest].returns,
                             oracle_episodes.returns,
                         )
-                means = [rows[str(r)]["return"]["mean"] for r in mode_runs]
+                groups = []
+                for group in seed_groups(mode_runs):
+                    means = [rows[str(r)]["return"]["mean"] for r in group]
+                    groups.append(
+                        {
+                            "runs": [str(r) for r in group],
+                            "mean": float(np.mean(means)),
+                            "sd": float(np.std(means, ddof=1)) if len(means) > 1 else 0.0,
+                            "normalized_mean": float(
+                                np.mean([rows[str(r)]["normalized"]["value"] for r in group])
+                            )
+                            if oracle
+                            else None,
+                        }
+                    )
                 entry = {
                     "entry": name,
                     "episodes": episodes,
                     "shifted": shifted,
                     "policies": rows,
                     "strongest_hand_coded": strongest,
-                    "learned_mean_over_seeds": float(np.mean(means)) if means else None,
-                    "normalized_mean_over_seeds": float(
-                        np.mean([rows[str(r)]["normalized"]["value"] for r in mode_runs])
-                    )
-                    if oracle and mode_runs
-                    else None,
-                    "learned_sd_over_seeds": float(np.std(means, ddof=1))
-                    if len(means) > 1
-                    else 0.0,
+                    "seed_groups": groups,
                     "seconds": time.perf_counter() - started,
                 }
                 out.append(entry)
                 progress(
                     f"{name}: reactive {rows['reactive']['return']['mean']:.1f}, planner "
                     f"{rows['planner']['return']['mean']:.1f}, learned "
-                    + (", ".join(f"{m:.1f}" for m in means) or "none trained for this sensing")
+                    + (
+                        ", ".join(f"{rows[str(r)]['return']['mean']:.1f}" for r in mode_runs)
+                        or "none trained for this sensing"
+                    )
                     + f" ({entry['seconds']:.0f} s)"
                 )
     return out
@@ -260,6 +289,22 @@ def evaluate(
 def ci_text(stat: dict) -> str:
     """``"+m [+low, +high]"`` of a :func:`mean_ci` result."""
     return f"{stat['mean']:+.1f} [{stat['ci_low']:+.1f}, {stat['ci_high']:+.1f}]"
+
+
+def legacy_seed_groups(entry: dict) -> list[dict]:
+    """The one pooled group of an entry written before ``seed_groups`` (JSON files of
+    earlier benchmarks: every run of the entry's sensing as seeds of one configuration)."""
+    if entry.get("learned_mean_over_seeds") is None:
+        return []
+    runs = [p for p, row in entry["policies"].items() if "minus_strongest" in row]
+    return [
+        {
+            "runs": runs,
+            "mean": entry["learned_mean_over_seeds"],
+            "sd": entry["learned_sd_over_seeds"],
+            "normalized_mean": entry.get("normalized_mean_over_seeds"),
+        }
+    ]
 
 
 def markdown(entries: list) -> str:
@@ -292,11 +337,12 @@ def markdown(entries: list) -> str:
                 f"| {row['energy_per_mm_mj']:.3f} | {diff_text} | {strongest_text} "
                 f"| {score_text} |"
             )
-        if e["learned_mean_over_seeds"] is not None:
-            normalized = e.get("normalized_mean_over_seeds")
+        for group in e.get("seed_groups", legacy_seed_groups(e)):
+            label = ", ".join(Path(r).name for r in group["runs"])
+            normalized = group["normalized_mean"]
             lines.append(
-                f"| {e['entry']} | **learned, mean (sd) over seeds** | "
-                f"**{e['learned_mean_over_seeds']:.1f} ({e['learned_sd_over_seeds']:.1f})** "
+                f"| {e['entry']} | **mean (sd) over seeds: {label}** | "
+                f"**{group['mean']:.1f} ({group['sd']:.1f})** "
                 "| | | | | " + (f"**{normalized:.2f}** (mean) |" if normalized is not None else "|")
             )
     return "\n".join(lines)
