@@ -61,6 +61,7 @@ from milligym.agents.scores import mean_ci, normalized_score_ci
 from milligym.envs.robot_tasks import ROBOT_TASKS
 from milligym.envs.sensing import privileged_kwargs
 from milligym.envs.task import TaskConfig
+from milligym.validation.checks import mean_sd
 
 #: courses unlike the training distribution (per robot): 2-4 barriers at the upper half of
 #: the robot's barrier heights, 1-2 rough stretches and patches of other lengths
@@ -251,12 +252,12 @@ def evaluate(
                         )
                 groups = []
                 for group in seed_groups(mode_runs):
-                    means = [rows[str(r)]["return"]["mean"] for r in group]
+                    mean, sd, _ = mean_sd([rows[str(r)]["return"]["mean"] for r in group])
                     groups.append(
                         {
                             "runs": [str(r) for r in group],
-                            "mean": float(np.mean(means)),
-                            "sd": float(np.std(means, ddof=1)) if len(means) > 1 else 0.0,
+                            "mean": mean,
+                            "sd": sd,
                             "normalized_mean": float(
                                 np.mean([rows[str(r)]["normalized"]["value"] for r in group])
                             )
