@@ -3,17 +3,42 @@
 Every file is written to a temporary name in its folder and renamed into place. Files get
 the usual permissions (``0o666`` less the process umask, like ``open()``), not the
 ``0o600`` of a bare temporary file. JSON is standard JSON: NaN and infinities are written
-as ``null`` so that any JSON reader can parse it.
+as ``null`` so that any JSON reader can parse it. :func:`locked` serialises the
+read-merge-write of files that several processes update (the reference cache, the tuned
+parameters), so none of them drops what another wrote.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import tempfile
 from pathlib import Path
 from typing import Any
+
+try:  # POSIX; elsewhere files are updated without a lock (one writer at a time)
+    import fcntl
+except ImportError:  # pragma: no cover - not on the platforms CI runs
+    fcntl = None
+
+
+@contextlib.contextmanager
+def locked(path: str | Path):
+    """An exclusive lock on ``<path>.lock`` (a sidecar file) while the block runs."""
+    if fcntl is None:
+        yield
+        return
+    path = Path(path)
+    lock_path = path.with_name(path.name + ".lock")
+    lock_path.parent.mkdir(parents=True, exist_ok=True)
+    with open(lock_path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def _umask() -> int:

@@ -210,10 +210,12 @@ class BudgetPlanner(Policy):
         cost[:, self.barrier_index] = np.inf  # the barrier drives are no travel gaits
         cost[:, self.bounce_index] = np.inf
         cost[:, ~self.travel] = np.inf
-        fast_enough = speed >= needed[:, None]
+        # a drive that tumbled a menu realisation is never chosen, even when late
+        fast_enough = (speed >= needed[:, None]) & ~self.menu.tumbled[None, :]
         cheapest = np.argmin(np.where(fast_enough, cost, np.inf), axis=1)
         speed_ok = speed.copy()
         speed_ok[:, self.barrier_index] = -np.inf
         speed_ok[:, self.bounce_index] = -np.inf
+        speed_ok[:, self.menu.tumbled] = -np.inf
         fastest = np.argmax(speed_ok, axis=1)
         return np.where(fast_enough.any(axis=1), cheapest, fastest)

@@ -17,19 +17,13 @@ a key another process has written meanwhile is read, not computed again.
 
 from __future__ import annotations
 
-import contextlib
 import pickle
 from collections.abc import Callable, Hashable
 from pathlib import Path
 from typing import Any
 
-from milligym._io import atomic_write_bytes
+from milligym._io import atomic_write_bytes, locked
 from milligym._provenance import CODE_AND_DATA_SUFFIXES, machine_fingerprint, source_fingerprint
-
-try:  # POSIX; elsewhere the file is written without a lock (one writer at a time)
-    import fcntl
-except ImportError:  # pragma: no cover - not on the platforms CI runs
-    fcntl = None
 
 #: the layout of the file; a new layout is refused by older code and vice versa
 CACHE_FORMAT = 1
@@ -114,20 +108,9 @@ class ReferenceCache:
             for key, value in self._load(self.path).items():
                 self.entries.setdefault(key, value)
 
-    @contextlib.contextmanager
     def _locked(self):
         """An exclusive lock on ``<file>.lock`` for as long as the block runs."""
-        if fcntl is None:
-            yield
-            return
-        lock_path = self.path.with_name(self.path.name + ".lock")
-        lock_path.parent.mkdir(parents=True, exist_ok=True)
-        with open(lock_path, "a") as handle:
-            fcntl.flock(handle, fcntl.LOCK_EX)
-            try:
-                yield
-            finally:
-                fcntl.flock(handle, fcntl.LOCK_UN)
+        return locked(self.path)
 
 
 def options_key(kwargs: dict) -> str:

@@ -12,7 +12,8 @@ A hand-coded policy needs two things the modes provide differently:
 
 :func:`flat_menu` measures the nominal robot's speed and energy per metre on its own flat
 ground for a set of drives - what a lab would measure once on its robot (the gait map's
-way: fabrication realisations, a transient, a window).
+way: fabrication realisations, a transient, a window); a drive that tumbled any of the
+realisations is marked, and costs infinitely much per metre.
 """
 
 from __future__ import annotations
@@ -38,7 +39,8 @@ class Menu:
     frequency_hz: np.ndarray
     voltage_v: np.ndarray
     speed_mps: np.ndarray
-    energy_per_m_j: np.ndarray
+    energy_per_m_j: np.ndarray  # inf: no progress, or a drive that tumbled a realisation
+    tumbled: np.ndarray  # a realisation tumbled (leg-module robots; symmetric ones never)
 
     def index(self, frequency_hz: float, voltage_v: float) -> int:
         d = np.abs(np.log(self.frequency_hz / frequency_hz)) + np.abs(self.voltage_v - voltage_v)
@@ -61,11 +63,14 @@ def _menu(robot_name: str, drives: tuple[tuple[float, float], ...]) -> Menu:
     duration = window.reshape(len(drives), MENU_SEEDS)
     speed = np.maximum(progress.sum(axis=1) / duration.sum(axis=1), 1e-5)
     per_m = energy.sum(axis=1) / np.maximum(progress.sum(axis=1), 1e-9)
+    # a drive that tumbled any realisation fails missions: no policy should travel on it
+    tumbled = sim.tumbled().reshape(len(drives), MENU_SEEDS).any(axis=1)
     return Menu(
         frequency_hz=np.array([d[0] for d in drives]),
         voltage_v=np.array([d[1] for d in drives]),
         speed_mps=speed,
-        energy_per_m_j=np.where(per_m > 0, per_m, np.inf),
+        energy_per_m_j=np.where((per_m > 0) & ~tumbled, per_m, np.inf),
+        tumbled=tumbled,
     )
 
 

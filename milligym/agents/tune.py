@@ -27,12 +27,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from milligym._io import atomic_write_json
+from milligym._io import atomic_write_json, locked
 from milligym.agents.budget import PLANNER_SPACE, PLANNER_WARM_STARTS, BudgetPlanner
 from milligym.agents.play import play
 from milligym.agents.reactive import REACTIVE_SPACE, ReactiveSwitcher, reactive_warm_starts
 from milligym.agents.tuned import TUNED_PATH, _load, task_key, tuned_parameters
-from milligym.envs.robot_tasks import V1_ROBOTS
+from milligym.envs.robot_tasks import ROBOT_TASKS, V1_ROBOTS
 from milligym.envs.task import TaskConfig
 from milligym.seeds import TUNING_SEED_BASE
 
@@ -169,8 +169,17 @@ def tune(
 
 
 def write(results: list[TuneResult], command: str, path=TUNED_PATH) -> None:
-    """Merge ``results`` into the shipped file (atomic write)."""
-    data = json.loads(json.dumps(_load(str(path))))  # a deep copy of the cached data
+    """Merge ``results`` into the file (under its lock, atomically): read afresh, so the
+    entries other tuners wrote meanwhile are kept."""
+    with locked(path):
+        _load.cache_clear()
+        data = json.loads(json.dumps(_load(str(path))))  # a deep copy of the file now
+        _merge(data, results, command)
+        atomic_write_json(path, data)
+    _load.cache_clear()
+
+
+def _merge(data: dict, results: list[TuneResult], command: str) -> None:
     for res in results:
         robot, sensing, randomization = res.key
         entry = data.setdefault(res.policy, {}).setdefault(robot, {}).setdefault(sensing, {})
@@ -181,8 +190,6 @@ def write(results: list[TuneResult], command: str, path=TUNED_PATH) -> None:
             "evaluations": res.evaluations,
             "command": command,
         }
-    atomic_write_json(path, data)
-    _load.cache_clear()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -191,7 +198,7 @@ def main(argv: list[str] | None = None) -> int:
         description="Tune the v1 reactive switcher and budget planner on training seeds.",
     )
     parser.add_argument("--policy", choices=tuple(POLICIES), action="append")
-    parser.add_argument("--robot", choices=V1_ROBOTS, action="append")
+    parser.add_argument("--robot", choices=tuple(ROBOT_TASKS), action="append")
     parser.add_argument("--obs-mode", choices=SENSING, action="append")
     parser.add_argument("--randomize", choices=("off", "on"), action="append")
     parser.add_argument("--all", action="store_true", help="every policy, robot and task")

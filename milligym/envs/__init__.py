@@ -19,7 +19,13 @@ from milligym.envs.course import (
 from milligym.envs.course_spec import CourseSpec, draw_course
 from milligym.envs.milli_gait import MilliGaitEnv
 from milligym.envs.milli_gait_v1 import MilliGaitV1Env
-from milligym.envs.robot_tasks import ROBOT_TASKS, V1_ROBOTS, RobotTask, robot_task
+from milligym.envs.robot_tasks import (
+    LEG_MODULE_ROBOTS,
+    ROBOT_TASKS,
+    V1_ROBOTS,
+    RobotTask,
+    robot_task,
+)
 from milligym.envs.suites import STANDARD_SUITE, SuiteEntry, get_suite, standard_suite
 from milligym.envs.task import GaitTask, LaneSnapshot, TaskConfig
 from milligym.envs.vector import MilliGaitVectorEnv
@@ -28,6 +34,7 @@ __all__ = [
     "CARPET",
     "COURSE_NAMES",
     "METAL",
+    "LEG_MODULE_ROBOTS",
     "ROBOT_TASKS",
     "RUBBER",
     "STANDARD_SUITE",

@@ -21,6 +21,7 @@ from milligym.envs.course_spec import CourseSpec, draw_course
 from milligym.envs.robot_tasks import RobotTask, robot_task
 from milligym.physics.presets import get_robot
 from milligym.physics.robot import Robot
+from milligym.physics.sagittal import SagittalRobot, is_sagittal
 from milligym.physics.terrain import Terrain
 from milligym.registration import EPISODE_STEPS
 
@@ -137,6 +138,8 @@ class TaskConfig:
         cfg = replace(self, **filled)
         if cfg.course != "random":
             get_course(cfg.course)
+        if is_sagittal(robot):
+            _check_flat(cfg, robot)
         check.in_range("control_period_s", cfg.control_period_s, 1e-3, 10.0, "s")
         check.non_negative("energy_weight", cfg.energy_weight)
         check.real_number("progress_weight", cfg.progress_weight)
@@ -216,6 +219,35 @@ def _hidden_groups(groups: object, obs_mode: str | None) -> tuple[str, ...]:
     return tuple(groups)
 
 
+def _check_flat(config: TaskConfig, robot: SagittalRobot) -> None:
+    """Leg-module robots run in v1 on level courses of one surface only: the sagittal
+    kernel has no barriers, steps, roughness or patches yet (docs/model_sagittal.md)."""
+    if config.version != "v1":
+        raise ValueError(
+            f"robot {robot.name!r} has leg modules: it runs in MilliGait-v1 (version='v1') "
+            "only; v0 stays the symmetric robots' task"
+        )
+    where = "the sagittal kernel simulates level ground of one surface only"
+    if config.course == "random":
+        spec = config.random_course_spec
+        if spec.max_features() > 0:
+            raise ValueError(
+                f"robot {robot.name!r} has leg modules and {where}; its random_course_spec "
+                f"draws up to {spec.barriers[1]} barriers, {spec.rough_stretches[1]} rough "
+                f"stretches and {spec.patches[1]} patches; allowed: barriers=(0, 0), "
+                "rough_stretches=(0, 0), patches=(0, 0)"
+            )
+        return
+    course = get_course(config.course)
+    segments = course.terrain(robot.surface).n_segments
+    if segments != 1:
+        raise ValueError(
+            f"robot {robot.name!r} has leg modules and {where}; course {course.name!r} has "
+            f"{segments} segments (obstacles, roughness or patches); allowed: 'flat', "
+            "'random' or a Course without obstacles, roughness or patches"
+        )
+
+
 def _pair(name: str, value: object) -> tuple[float, float]:
     if not isinstance(value, (tuple, list)) or len(value) != 2:
         raise ValueError(f"{name} must be a (low, high) pair, got {value!r}")
@@ -228,11 +260,20 @@ def randomized_robot(robot: Robot, rng: np.random.Generator) -> Robot:
     On top of the fabrication spread: payload, mass times U(1.0, 1.2); actuator gain of
     every mode times U(0.9, 1.1); surface CoR times U(0.9, 1.1) (capped at 1) and
     friction times U(0.8, 1.25) (:func:`randomized_course`).
+
+    A leg-module robot's payload sits at its CoM (an explicit pitch inertia is kept) and
+    the gain factor is common to every mode of every module.
     """
-    spread = robot
     gain = rng.uniform(0.9, 1.1)
-    modes = tuple(replace(m, gain_npv=m.gain_npv * gain) for m in spread.modes)
-    return spread.replace(modes=modes, mass_kg=robot.mass_kg * rng.uniform(1.0, 1.2))
+    mass_kg = robot.mass_kg * rng.uniform(1.0, 1.2)
+
+    def scaled(modes):
+        return tuple(replace(m, gain_npv=m.gain_npv * gain) for m in modes)
+
+    if is_sagittal(robot):
+        modules = tuple(replace(mod, modes=scaled(mod.modes)) for mod in robot.modules)
+        return robot.replace(modules=modules, mass_kg=mass_kg)
+    return robot.replace(modes=scaled(robot.modes), mass_kg=mass_kg)
 
 
 def randomized_course(course: Course, robot: Robot, rng: np.random.Generator) -> Course:

@@ -156,14 +156,94 @@ ROBOT_TASKS: dict[str, RobotTask] = {
     ),
 }
 
-V1_ROBOTS = tuple(ROBOT_TASKS)
+
+def _level(goal_m: tuple[float, float]) -> CourseSpec:
+    """Level ground of the robot's own surface: what the sagittal kernel simulates today."""
+    return CourseSpec(goal_m=goal_m, barriers=(0, 0), rough_stretches=(0, 0), patches=(0, 0))
+
+
+#: the leg-module robots' rule (one for all three): budget speeds from the fastest regular
+#: hop of the level gait map to 0.9 x its fastest drive at which none of 8 realisations
+#: tumbles; that drive's mJ/mm is the fastest energy
+_LEVEL_SOURCE = (
+    "level ground only (the sagittal kernel has no barriers, steps, roughness or patches "
+    "yet). `python -m milligym.analysis.gait_map --robot {robot} --seeds 8 --window-s 2` "
+    "(40 x 20 cells, 1-400 Hz x 10-200 V) and the cells' tumbled realisations "
+    "(`GaitMap.tumbled_seeds`): {detail}"
+)
+
+ROBOT_TASKS.update(
+    {
+        "biped_modules": RobotTask(
+            robot="biped_modules",
+            control_period_s=0.5,
+            course=_level((0.10, 0.20)),
+            budget_speed_mps=(0.0135, 0.0344),
+            fastest_energy_per_m_j=0.733,
+            source=_LEVEL_SOURCE.format(
+                robot="biped_modules",
+                detail=(
+                    "the fastest hop 13.5 mm/s at 11.7 Hz / 180 V (0.41 mJ/mm), the "
+                    "fastest untumbled drive 216.4 Hz / 90 V, 38.2 mm/s, 0.733 mJ/mm (236 "
+                    "of 800 cells with a tumbled realisation, all near the 216 Hz "
+                    "resonance); hops are the cheaper gait per metre (0.36-0.41 against "
+                    "the run's 0.53 mJ/mm), so a mission between the two speeds is a "
+                    "switching decision"
+                ),
+            ),
+        ),
+        "quadruped_modules": RobotTask(
+            robot="quadruped_modules",
+            control_period_s=0.5,
+            course=_level((0.50, 0.80)),
+            budget_speed_mps=(0.0391, 0.127),
+            fastest_energy_per_m_j=0.734,
+            source=_LEVEL_SOURCE.format(
+                robot="quadruped_modules",
+                detail=(
+                    "the fastest hop 39.1 mm/s at 21.6 Hz / 200 V (0.71 mJ/mm), the fastest "
+                    "untumbled drive 400 Hz / 90 V, 141.2 mm/s, 0.734 mJ/mm (44 of 800 cells "
+                    "with a tumbled realisation); "
+                    "on level ground a 343-400 Hz run at 20-90 V is the cheapest drive for "
+                    "every speed from 35 mm/s (0.12-0.73 mJ/mm) and no hop is on the "
+                    "efficient frontier: the task is pace and tumble avoidance, not a gait "
+                    "switch, until the kernel knows terrain"
+                ),
+            ),
+        ),
+        "hexapod_modules": RobotTask(
+            robot="hexapod_modules",
+            control_period_s=0.5,
+            course=_level((0.50, 0.80)),
+            budget_speed_mps=(0.0546, 0.174),
+            fastest_energy_per_m_j=1.204,
+            source=_LEVEL_SOURCE.format(
+                robot="hexapod_modules",
+                detail=(
+                    "the fastest hop 54.6 mm/s at 15.9 Hz / 200 V (0.56 mJ/mm), the fastest "
+                    "untumbled drive 400 Hz / 110 V, 192.9 mm/s, 1.204 mJ/mm (21 of 800 cells "
+                    "with a tumbled realisation); "
+                    "on level ground a 400 Hz run at 20-80 V is the cheapest drive for "
+                    "every speed from 32 mm/s (0.24-0.84 mJ/mm) and no hop is on the "
+                    "efficient frontier: the task is pace and tumble avoidance, not a gait "
+                    "switch, until the kernel knows terrain"
+                ),
+            ),
+        ),
+    }
+)
+
+#: the robots of the standard suite (symmetric lumped models, terrain of every kind)
+V1_ROBOTS = ("biped", "quadruped", "hexapod")
+#: the leg-module robots (sagittal kernel, level ground only; not in the standard suite)
+LEG_MODULE_ROBOTS = ("biped_modules", "quadruped_modules", "hexapod_modules")
 
 
 def robot_task(robot: str) -> RobotTask:
     """The v1 task row of a preset (``ValueError`` naming the allowed robots otherwise)."""
     if not isinstance(robot, str) or robot not in ROBOT_TASKS:
         raise ValueError(
-            f"MilliGait-v1 has task configurations for robots {', '.join(V1_ROBOTS)}; got "
+            f"MilliGait-v1 has task configurations for robots {', '.join(ROBOT_TASKS)}; got "
             f"{robot!r} (a custom Robot object uses the row of its preset name: pass "
             "robot_task= to choose one)"
         )

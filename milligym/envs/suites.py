@@ -11,13 +11,16 @@ The oracle of an entry runs on ``entry.oracle_kwargs`` (the same task with
 ``obs_mode="privileged"``); the episodes - course, robot realisation, mission - depend on
 the seed only, not on the sensing mode or the noise, so an entry's oracle and fixed-drive
 episodes are shared by its tracked and onboard variants.
+
+The **leg-modules suite** is the same for the leg-module robots (``LEG_MODULE_ROBOTS``),
+whose v1 tasks are level courses only.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from milligym.envs.robot_tasks import V1_ROBOTS
+from milligym.envs.robot_tasks import LEG_MODULE_ROBOTS, ROBOT_TASKS, V1_ROBOTS
 from milligym.envs.sensing import privileged_kwargs
 
 #: first held-out seed of the standard suite (= milligym.evaluation.HELD_OUT_SEED_BASE)
@@ -65,8 +68,8 @@ def standard_suite(
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be a positive integer, got {episodes!r}")
     for robot in robots:
-        if robot not in V1_ROBOTS:
-            raise ValueError(f"unknown v1 robot {robot!r}; allowed: {', '.join(V1_ROBOTS)}")
+        if robot not in ROBOT_TASKS:
+            raise ValueError(f"unknown v1 robot {robot!r}; allowed: {', '.join(ROBOT_TASKS)}")
     entries = []
     for robot in robots:
         for mode in SENSING_MODES:
@@ -84,7 +87,13 @@ def standard_suite(
 #: the standard suite (v1's default sensor noise) and its noise-free variant
 STANDARD_SUITE = standard_suite()
 STANDARD_SUITE_NOISE_FREE = standard_suite(sensor_noise=0.0)
-SUITES = {"standard": STANDARD_SUITE, "standard-noise-free": STANDARD_SUITE_NOISE_FREE}
+#: the leg-module robots on level ground (not in the standard suite: see robot_tasks)
+LEG_MODULE_SUITE = standard_suite(robots=LEG_MODULE_ROBOTS)
+SUITES = {
+    "standard": STANDARD_SUITE,
+    "standard-noise-free": STANDARD_SUITE_NOISE_FREE,
+    "leg-modules": LEG_MODULE_SUITE,
+}
 
 
 def get_suite(name: str) -> tuple[SuiteEntry, ...]:

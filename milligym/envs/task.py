@@ -42,6 +42,7 @@ from milligym.physics import kernels as K
 from milligym.physics.batch import BatchSimulator, LaneState
 from milligym.physics.metrics import cost_of_transport
 from milligym.physics.robot import Robot
+from milligym.physics.sagittal import is_sagittal
 from milligym.physics.tables import internal_dim
 from milligym.physics.terrain import Terrain
 
@@ -76,6 +77,20 @@ class LaneSnapshot:
         return same_state and all(getattr(self, k) == getattr(other, k) for k in rest)
 
     __hash__ = None
+
+
+def first_mode_ratios(robot: Robot, nominal: Robot) -> tuple[float, float, float]:
+    """(gain, stiffness, damping) of the realised robot's first leg mode over the
+    nominal's: the privileged observation's strength of the robot. A leg-module robot's
+    modules are realised independently; their ratios are averaged."""
+    legs = [(robot, nominal)]
+    if is_sagittal(robot):
+        legs = list(zip(robot.modules, nominal.modules))
+    names = ("gain_npv", "stiffness_npm", "damping_nspm")
+    ratios = [
+        [getattr(leg.modes[0], n) / getattr(ref.modes[0], n) for n in names] for leg, ref in legs
+    ]
+    return tuple(float(v) for v in np.mean(ratios, axis=0))
 
 
 class GaitTask:
@@ -604,9 +619,7 @@ class GaitTask:
                     surface.cor,
                     min(surface.friction, 5.0),
                     robot.mass_kg / nominal.mass_kg,
-                    robot.modes[0].gain_npv / nominal.modes[0].gain_npv,
-                    robot.modes[0].stiffness_npm / nominal.modes[0].stiffness_npm,
-                    robot.modes[0].damping_nspm / nominal.modes[0].damping_nspm,
+                    *first_mode_ratios(robot, nominal),
                 ]
             )
         arr = np.array(rows)

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import NamedTuple
 
 import numpy as np
 
@@ -23,6 +22,7 @@ from milligym.physics.status import (  # noqa: F401  (re-exported)
     MAX_DURATION_S,
     MAX_FREQUENCY_HZ,
     STATUS_TEXT,
+    LaneState,
     SimulationError,
     check_drive,
 )
@@ -91,14 +91,6 @@ def lane_state(x: np.ndarray, ix: np.ndarray, lane: int) -> dict[str, object]:
         "segment": int(ix[lane, K.I_SEG]),
         "drive_v": float(x[lane, K.X_VCMD]),
     }
-
-
-class LaneState(NamedTuple):
-    """One lane's dynamic state (:meth:`BatchSimulator.snapshot`): the kernel's float and
-    int state rows (the foot's position is a row of ``x``)."""
-
-    x: np.ndarray
-    ix: np.ndarray
 
 
 class BatchSimulator:

@@ -26,7 +26,7 @@ from milligym.physics import kernels as K
 from milligym.physics.jit import first_call_notice
 from milligym.physics.sagittal import SagittalRobot
 from milligym.physics.sagittal_tables import SagittalTables, config_code
-from milligym.physics.status import STATUS_TEXT, SimulationError, check_drive
+from milligym.physics.status import STATUS_TEXT, LaneState, SimulationError, check_drive
 from milligym.physics.terrain import Surface, Terrain
 
 SAG_INTEGRATORS = ("exact", "rk4", "rk4_exact")
@@ -95,6 +95,7 @@ class SagittalBatchSimulator:
         self.robots = resolved
         self.terrains = lane_terrains
         self._pair_index: dict[tuple[SagittalRobot, Surface], int] = {}
+        self._free_pairs: list[int] = []
         pairs = []
         lane_pair = []
         self._ground = np.zeros(n)
@@ -144,12 +145,33 @@ class SagittalBatchSimulator:
         """Configuration tables built so far (all pairs)."""
         return self._tables.n_built
 
-    def _pair_for(self, robot: SagittalRobot, terrain: Terrain) -> tuple[int, float]:
+    def _pair_for(self, lane: int, robot: SagittalRobot, terrain: Terrain) -> tuple[int, float]:
+        """The table of (robot, surface) for ``lane``: an existing one, else a free table
+        rebuilt in place (the lane's own when no other lane uses it), else a new one. An
+        env draws a new realisation every episode: tables must not pile up."""
         surface, height = _flat_surface(robot, terrain)
         key = (robot, surface)
-        if key not in self._pair_index:
-            self._pair_index[key] = self._tables.add_pair(robot, surface)
-        return self._pair_index[key], height
+        old = int(self._lane_pair[lane])
+        sole_user = np.count_nonzero(self._lane_pair == old) == 1
+        if key in self._pair_index:
+            pair = self._pair_index[key]
+            if pair != old and sole_user:
+                self._free_pair(old)
+            return pair, height
+        if sole_user:
+            self._free_pair(old)
+        if self._free_pairs:
+            pair = self._free_pairs.pop()
+            self._tables.replace_pair(pair, robot, surface)
+        else:
+            pair = self._tables.add_pair(robot, surface)
+        self._pair_index[key] = pair
+        return pair, height
+
+    def _free_pair(self, pair: int) -> None:
+        """Table ``pair`` is used by no lane any more: it is rebuilt for the next new pair."""
+        del self._pair_index[self._tables.pairs[pair]]
+        self._free_pairs.append(pair)
 
     def set_lane(
         self, lane: int, robot: SagittalRobot | None = None, terrain: Terrain | None = None
@@ -164,7 +186,7 @@ class SagittalBatchSimulator:
             self.robots[lane] = robot
         if terrain is not None:
             self.terrains[lane] = terrain
-        pair, height = self._pair_for(self.robots[lane], self.terrains[lane])
+        pair, height = self._pair_for(lane, self.robots[lane], self.terrains[lane])
         self._lane_pair[lane] = pair
         self._ground[lane] = height
         self.ix[lane, K.IS_ROBOT] = pair
@@ -216,6 +238,57 @@ class SagittalBatchSimulator:
         ix[lane, K.IS_CODE] = code
         ix[lane, K.IS_NEED] = -1
         self._foot_y[lane] = foot_y_m
+
+    # ------------------------------------------------------------------ state copies
+    def snapshot(self, lane: int) -> LaneState:
+        """The dynamic state of lane ``lane`` (a copy): restoring it into a lane with the
+        same robot and terrain continues the trajectory bit for bit."""
+        return LaneState(x=self.x[lane].copy(), ix=self.ix[lane].copy())
+
+    def restore(self, lanes: Sequence[int] | np.ndarray | int, state: LaneState) -> None:
+        """Write ``state`` (from :meth:`snapshot`) into ``lanes``; their robot and terrain
+        stay as set (give them the snapshot's with :meth:`set_lane` or :meth:`copy_lane`)."""
+        idx = np.atleast_1d(np.asarray(lanes, dtype=np.int64))
+        if state.x.shape != (K.SG_NX,) or state.ix.shape != (K.SG_NI,):
+            raise ValueError(
+                f"state must hold x of shape ({K.SG_NX},) and ix of shape ({K.SG_NI},) (a "
+                f"sagittal lane's), got {state.x.shape} and {state.ix.shape}"
+            )
+        self.x[idx] = state.x
+        self.ix[idx] = state.ix
+        self._keep_tables(idx)
+
+    def copy_state(
+        self, sources: Sequence[int] | np.ndarray, targets: Sequence[int] | np.ndarray
+    ) -> None:
+        """Copy the dynamic state of lanes ``sources`` onto lanes ``targets`` (pairwise;
+        the targets must hold the same robot and terrain as their sources)."""
+        src = np.asarray(sources, dtype=np.int64)
+        dst = np.asarray(targets, dtype=np.int64)
+        self.x[dst] = self.x[src]
+        self.ix[dst] = self.ix[src]
+        self._keep_tables(dst)
+
+    def _keep_tables(self, lanes: np.ndarray) -> None:
+        """A copied state names the table and ground of the lane it came from (another
+        simulator's numbering, for a snapshot): lanes keep their own."""
+        self.ix[lanes, K.IS_ROBOT] = self._lane_pair[lanes]
+        self.x[lanes, K.XS_GROUND] = self._ground[lanes]
+
+    def copy_lane(self, source: int, lanes: Sequence[int] | np.ndarray) -> None:
+        """Give ``lanes`` the robot and terrain of lane ``source`` (the same shared
+        table); their states are not touched."""
+        idx = np.atleast_1d(np.asarray(lanes, dtype=np.int64))
+        left = set(self._lane_pair[idx].tolist()) - {int(self._lane_pair[source])}
+        self._lane_pair[idx] = self._lane_pair[source]
+        for pair in left:
+            if not np.any(self._lane_pair == pair):
+                self._free_pair(pair)
+        self._ground[idx] = self._ground[source]
+        self._keep_tables(idx)
+        for lane in idx:
+            self.robots[int(lane)] = self.robots[source]
+            self.terrains[int(lane)] = self.terrains[source]
 
     def check_drive(
         self, frequency_hz: np.ndarray, voltage_v: np.ndarray, duration_s: np.ndarray
@@ -281,6 +354,9 @@ class SagittalBatchSimulator:
                 break
             for lane in np.flatnonzero(need):
                 self._tables.ensure(int(self.ix[lane, K.IS_ROBOT]), int(self.ix[lane, K.IS_NEED]))
+            # built: the request is no part of the lane's state (snapshots compare equal
+            # whether or not a run had to wait for a table)
+            self.ix[need, K.IS_NEED] = -1
             run = need.astype(np.int64)
             self.status[need] = K.OK
         if check:

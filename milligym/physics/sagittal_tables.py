@@ -515,6 +515,19 @@ class SagittalTables:
         self._fill_static(index, robot, surface, st)
         return index
 
+    def replace_pair(self, r: int, robot: SagittalRobot, surface: Surface) -> None:
+        """Make table ``r`` the (robot, surface) pair given; its slots are dropped (built
+        again as the new pair visits its configurations)."""
+        st = static_model(robot)
+        check_well_posed(robot, st, surface)
+        self.pairs[r] = (robot, surface)
+        self._static[r] = st
+        a = self.arrays
+        for name in ("sf", "si", "sv", "svi", "cg", "cgi"):
+            getattr(a, name)[r] = 0
+        a.cn[r] = 0
+        self._fill_static(r, robot, surface, st)
+
     def ensure(self, r: int, code: int) -> None:
         """Build the slot of configuration ``code`` of table ``r`` unless it exists."""
         a = self.arrays

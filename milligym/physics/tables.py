@@ -28,6 +28,7 @@ import numpy as np
 
 from milligym.physics import kernels as K
 from milligym.physics.robot import Robot
+from milligym.physics.sagittal import SagittalRobot, is_sagittal
 from milligym.physics.terrain import Surface, Terrain
 
 N_MODES_MAX = K.NM
@@ -69,7 +70,11 @@ class GroundArrays(NamedTuple):
     layout: np.ndarray  # (N, 1 + K) int64: n_seg, surface index of each segment
 
 
-def internal_dim(robot: Robot) -> int:
+def internal_dim(robot: Robot | SagittalRobot) -> int | None:
+    """The state dimension of a robot's lane tables (the ``max_dim`` of a simulator that
+    will hold it); ``None`` for a leg-module robot, whose sagittal tables size themselves."""
+    if is_sagittal(robot):
+        return None
     return 2 * len(robot.modes) + (1 if robot.actuator_tau_s > 0.0 else 0)
 
 

@@ -15,7 +15,8 @@ from milligym.agents.planning_oracle import PlanningOracle, exhaustive_search
 from milligym.agents.play import play, play_constant
 from milligym.agents.reactive import REACTIVE_SPACE, ReactiveSwitcher
 from milligym.agents.registry import V1_POLICY_NAMES, make_policy
-from milligym.agents.tune import TUNING_SEED_BASE, tune, write
+from milligym.agents.signals import flat_menu
+from milligym.agents.tune import TUNING_SEED_BASE, TuneResult, tune, write
 from milligym.agents.tuned import tuned_entry, tuned_parameters
 from milligym.envs.course import Course, Obstacle, RoughStretch
 from milligym.envs.robot_tasks import V1_ROBOTS
@@ -96,6 +97,40 @@ def test_reactive_onboard_uses_backward_impacts():
         action = pol.act(_obs(cfg, elapsed_s=elapsed, backward_impact_fraction=backward))
         hops.append(bool(np.array_equal(action, pol._hop_action)))
     assert hops == [False, False, True, True, False]
+
+
+def test_tuners_sharing_a_file_keep_each_others_entries(tmp_path):
+    path = tmp_path / "tuned.json"
+
+    def result(robot):
+        return TuneResult("reactive", (robot, "tracked", "nominal"), {"x": 1}, 1.0, 1.0, 1, 0.0)
+
+    write([result("biped")], "first", path=path)
+    stale = tuned_parameters("reactive", v1(), path)  # the cache now holds biped only
+    assert stale == {"x": 1}
+    other = json.loads(path.read_text())  # another process adds the quadruped meanwhile
+    other["reactive"]["quadruped"] = {"tracked": {"nominal": {"parameters": {"y": 2}}}}
+    path.write_text(json.dumps(other))
+    write([result("hexapod")], "second", path=path)
+    assert set(json.loads(path.read_text())["reactive"]) == {"biped", "quadruped", "hexapod"}
+
+
+def test_menus_mark_the_drives_that_tumble_and_the_planner_never_takes_them():
+    drives = [(216.4, 60.0), (216.4, 200.0)]
+    menu = flat_menu("biped_modules", drives)
+    assert list(menu.tumbled) == [False, True]
+    assert np.isfinite(menu.energy_per_m_j[0]) and np.isinf(menu.energy_per_m_j[1])
+    assert not flat_menu("biped", drives).tumbled.any()  # symmetric robots never tumble
+    cfg = v1(robot="biped_modules")
+    pol = BudgetPlanner(cfg, margin_s=0.0, margin_fraction=0.0, margin_s_per_m=0.0)
+    assert pol.menu.tumbled.any()
+    pol.reset(n_envs=1)
+    # a mission no drive can make: the fastest drive that tumbled no realisation
+    action = pol.act(_obs(cfg, elapsed_s=0.0, goal_distance_mm=500.0, remaining_s=0.5))
+    k = int(np.flatnonzero((pol._actions == action).all(1))[0])
+    assert not pol.menu.tumbled[k]
+    safe = ~pol.menu.tumbled & (np.arange(len(pol.menu.tumbled)) < pol.n_run)
+    assert pol.menu.speed_mps[k] == pol.menu.speed_mps[safe].max()
 
 
 def test_planner_speeds_up_when_time_runs_short_and_hops_when_blocked():
