@@ -11,19 +11,28 @@ from milligym.physics.robot import Robot
 class MilliGaitV1Env(MilliGaitEnv):
     """
     ## Description
-    A milli-robot (``robot=`` ``"biped"``, ``"quadruped"`` or ``"hexapod"``, each with its
-    own task row in :mod:`milligym.envs.robot_tasks`) must cover a distance D within a
-    time budget T, both drawn per episode and observed, spending as little PZT charging
-    energy as it can. The drive (frequency, voltage of the square wave) is chosen every
-    control period. The gaits trade speed against energy, and the ground decides which
-    trade is best: a low-voltage run is the cheapest way over smooth ground and a
-    high-voltage run the fastest; barriers of varied height stop the cheap run and need
-    a hop whose voltage grows with the height (or a costly bouncing run); rough
-    stretches slow running and raise its energy per metre while hopping hardly changes;
-    patches of metal, carpet or rubber shift the balance again. The course is drawn from
-    the reset seed (:class:`~milligym.envs.CourseSpec`) on the robot's own calibrated
-    ground. Loose budgets reward the cheap gaits, tight ones the fast, most need a mix
-    planned against what lies ahead - which the robot does not see.
+    A milli-robot (``robot=`` ``"biped"``, ``"quadruped"`` or ``"hexapod"``, or a leg-module
+    robot below, each with its own task row in :mod:`milligym.envs.robot_tasks`) must cover a
+    distance D within a time budget T, both drawn per episode and observed, spending as little
+    PZT charging energy as it can. The drive (frequency, voltage of the square wave) is chosen
+    every control period. The gaits trade speed against energy, and the ground decides which
+    trade is best: a low-voltage run is the cheapest way over smooth ground and a high-voltage
+    run the fastest; barriers of varied height stop the cheap run and need a hop whose voltage
+    grows with the height (or a costly bouncing run); rough stretches slow running and raise its
+    energy per metre while hopping hardly changes; patches of metal, carpet or rubber shift the
+    balance again. The course is drawn from the reset seed (:class:`~milligym.envs.CourseSpec`)
+    on the robot's own calibrated ground. Loose budgets reward the cheap gaits, tight ones the
+    fast, most need a mix planned against what lies ahead - which the robot does not see.
+
+    The leg-module robots (``"biped_modules"``, ``"quadruped_modules"``,
+    ``"hexapod_modules"``: the sagittal model with pitch, one realisation per module and
+    tumbling) run the same mission on **level courses only** (``course="flat"``,
+    ``"random"`` with their rows' featureless :class:`~milligym.envs.CourseSpec`, or a
+    :class:`~milligym.envs.Course` without obstacles, roughness or patches; anything else
+    raises ``ValueError``): the sagittal kernel has no barriers yet. There, driving too
+    hard tumbles the robot and fails the mission; for ``biped_modules`` hopping is the
+    cheaper gait per metre and running the faster, so its missions are switching
+    decisions; for the other two a low-voltage run is the cheapest drive at every speed.
 
     ## Action Space
     As v0: ``Box(-1, 1, (2,), float32)`` (``action_mode="normalized"``):
@@ -112,8 +121,9 @@ class MilliGaitV1Env(MilliGaitEnv):
 
     ## Episode End
     Terminated when the CoM crosses the goal line (success), when the budget is spent
-    without arriving, or when the robot tumbles (``BatchSimulator.tumbled()``; the
-    symmetric lumped robots of today's presets cannot tumble). Truncated only by a
+    without arriving, or when the robot tumbles (``BatchSimulator.tumbled()``: the
+    leg-module robots' pitch passed its tipping angle; the symmetric lumped robots cannot
+    tumble). Truncated only by a
     simulation failure with ``on_simulation_error="truncate"`` or by the registered
     safety-net limit (longer than any budget).
 

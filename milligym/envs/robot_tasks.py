@@ -157,11 +157,6 @@ ROBOT_TASKS: dict[str, RobotTask] = {
 }
 
 
-def _level(goal_m: tuple[float, float]) -> CourseSpec:
-    """Level ground of the robot's own surface: what the sagittal kernel simulates today."""
-    return CourseSpec(goal_m=goal_m, barriers=(0, 0), rough_stretches=(0, 0), patches=(0, 0))
-
-
 #: the leg-module robots' rule (one for all three): budget speeds from the fastest regular
 #: hop of the level gait map to 0.9 x its fastest drive at which none of 8 realisations
 #: tumbles; that drive's mJ/mm is the fastest energy
@@ -169,66 +164,72 @@ _LEVEL_SOURCE = (
     "level ground only (the sagittal kernel has no barriers, steps, roughness or patches "
     "yet). `python -m milligym.analysis.gait_map --robot {robot} --seeds 8 --window-s 2` "
     "(40 x 20 cells, 1-400 Hz x 10-200 V) and the cells' tumbled realisations "
-    "(`GaitMap.tumbled_seeds`): {detail}"
+    "(`GaitMap.tumbled_seeds`): the fastest hop {hop}, the fastest untumbled drive "
+    "{fastest}; {verdict}"
 )
+_RUN_ONLY = (
+    "on level ground a {band} run at 20-{v_top} V is the cheapest drive at every speed "
+    "from {slowest} ({costs} mJ/mm) and no hop is on the efficient frontier: the task is "
+    "pace and tumble avoidance, not a gait switch, until the kernel knows terrain"
+)
+
+
+def _level_row(
+    robot: str,
+    goal_m: tuple[float, float],
+    budget_speed_mps: tuple[float, float],
+    fastest_energy_per_m_j: float,
+    **source: str,
+) -> RobotTask:
+    """A leg-module robot's row: level ground of its own surface, 0.5 s periods."""
+    return RobotTask(
+        robot=robot,
+        control_period_s=0.5,
+        course=CourseSpec(goal_m=goal_m, barriers=(0, 0), rough_stretches=(0, 0), patches=(0, 0)),
+        budget_speed_mps=budget_speed_mps,
+        fastest_energy_per_m_j=fastest_energy_per_m_j,
+        source=_LEVEL_SOURCE.format(robot=robot, **source),
+    )
+
 
 ROBOT_TASKS.update(
     {
-        "biped_modules": RobotTask(
-            robot="biped_modules",
-            control_period_s=0.5,
-            course=_level((0.10, 0.20)),
-            budget_speed_mps=(0.0135, 0.0344),
-            fastest_energy_per_m_j=0.733,
-            source=_LEVEL_SOURCE.format(
-                robot="biped_modules",
-                detail=(
-                    "the fastest hop 13.5 mm/s at 11.7 Hz / 180 V (0.41 mJ/mm), the "
-                    "fastest untumbled drive 216.4 Hz / 90 V, 38.2 mm/s, 0.733 mJ/mm (236 "
-                    "of 800 cells with a tumbled realisation, all near the 216 Hz "
-                    "resonance); hops are the cheaper gait per metre (0.36-0.41 against "
-                    "the run's 0.53 mJ/mm), so a mission between the two speeds is a "
-                    "switching decision"
-                ),
+        "biped_modules": _level_row(
+            "biped_modules",
+            (0.10, 0.20),
+            (0.0135, 0.0344),
+            0.733,
+            hop="13.5 mm/s at 11.7 Hz / 180 V (0.41 mJ/mm)",
+            fastest=(
+                "216.4 Hz / 90 V, 38.2 mm/s, 0.733 mJ/mm (236 of 800 cells with a tumbled "
+                "realisation, all near the 216 Hz resonance)"
+            ),
+            verdict=(
+                "hops are the cheaper gait per metre (0.36-0.41 against the run's 0.53 "
+                "mJ/mm), so a mission between the two speeds is a switching decision"
             ),
         ),
-        "quadruped_modules": RobotTask(
-            robot="quadruped_modules",
-            control_period_s=0.5,
-            course=_level((0.50, 0.80)),
-            budget_speed_mps=(0.0391, 0.127),
-            fastest_energy_per_m_j=0.734,
-            source=_LEVEL_SOURCE.format(
-                robot="quadruped_modules",
-                detail=(
-                    "the fastest hop 39.1 mm/s at 21.6 Hz / 200 V (0.71 mJ/mm), the fastest "
-                    "untumbled drive 400 Hz / 90 V, 141.2 mm/s, 0.734 mJ/mm (44 of 800 cells "
-                    "with a tumbled realisation); "
-                    "on level ground a 343-400 Hz run at 20-90 V is the cheapest drive for "
-                    "every speed from 35 mm/s (0.12-0.73 mJ/mm) and no hop is on the "
-                    "efficient frontier: the task is pace and tumble avoidance, not a gait "
-                    "switch, until the kernel knows terrain"
-                ),
+        "quadruped_modules": _level_row(
+            "quadruped_modules",
+            (0.50, 0.80),
+            (0.0391, 0.127),
+            0.734,
+            hop="39.1 mm/s at 21.6 Hz / 200 V (0.71 mJ/mm)",
+            fastest="400 Hz / 90 V, 141.2 mm/s, 0.734 mJ/mm (44 of 800 cells with a tumbled "
+            "realisation)",
+            verdict=_RUN_ONLY.format(
+                band="343-400 Hz", v_top=90, slowest="35 mm/s", costs="0.12-0.73"
             ),
         ),
-        "hexapod_modules": RobotTask(
-            robot="hexapod_modules",
-            control_period_s=0.5,
-            course=_level((0.50, 0.80)),
-            budget_speed_mps=(0.0546, 0.174),
-            fastest_energy_per_m_j=1.204,
-            source=_LEVEL_SOURCE.format(
-                robot="hexapod_modules",
-                detail=(
-                    "the fastest hop 54.6 mm/s at 15.9 Hz / 200 V (0.56 mJ/mm), the fastest "
-                    "untumbled drive 400 Hz / 110 V, 192.9 mm/s, 1.204 mJ/mm (21 of 800 cells "
-                    "with a tumbled realisation); "
-                    "on level ground a 400 Hz run at 20-80 V is the cheapest drive for "
-                    "every speed from 32 mm/s (0.24-0.84 mJ/mm) and no hop is on the "
-                    "efficient frontier: the task is pace and tumble avoidance, not a gait "
-                    "switch, until the kernel knows terrain"
-                ),
-            ),
+        "hexapod_modules": _level_row(
+            "hexapod_modules",
+            (0.50, 0.80),
+            (0.0546, 0.174),
+            1.204,
+            hop="54.6 mm/s at 15.9 Hz / 200 V (0.56 mJ/mm)",
+            fastest="400 Hz / 110 V, 192.9 mm/s, 1.204 mJ/mm (21 of 800 cells with a "
+            "tumbled realisation)",
+            verdict=_RUN_ONLY.format(band="400 Hz", v_top=80, slowest="32 mm/s", costs="0.24-0.84"),
         ),
     }
 )

@@ -12,8 +12,8 @@ The oracle of an entry runs on ``entry.oracle_kwargs`` (the same task with
 the seed only, not on the sensing mode or the noise, so an entry's oracle and fixed-drive
 episodes are shared by its tracked and onboard variants.
 
-The **leg-modules suite** is the same for the leg-module robots (``LEG_MODULE_ROBOTS``),
-whose v1 tasks are level courses only.
+The **leg-modules suite** (and its noise-free twin) is the same for the leg-module robots
+(``LEG_MODULE_ROBOTS``), whose v1 tasks are level courses only.
 """
 
 from __future__ import annotations
@@ -89,10 +89,12 @@ STANDARD_SUITE = standard_suite()
 STANDARD_SUITE_NOISE_FREE = standard_suite(sensor_noise=0.0)
 #: the leg-module robots on level ground (not in the standard suite: see robot_tasks)
 LEG_MODULE_SUITE = standard_suite(robots=LEG_MODULE_ROBOTS)
+LEG_MODULE_SUITE_NOISE_FREE = standard_suite(robots=LEG_MODULE_ROBOTS, sensor_noise=0.0)
 SUITES = {
     "standard": STANDARD_SUITE,
     "standard-noise-free": STANDARD_SUITE_NOISE_FREE,
     "leg-modules": LEG_MODULE_SUITE,
+    "leg-modules-noise-free": LEG_MODULE_SUITE_NOISE_FREE,
 }
 
 

@@ -16,13 +16,13 @@ import numpy as np
 from milligym import _checks as check
 from milligym.physics import kernels as K
 from milligym.physics.jit import first_call_notice
+from milligym.physics.lane_state import LaneState, LaneStateCopies  # noqa: F401 (re-exported)
 from milligym.physics.presets import get_robot
 from milligym.physics.robot import Robot
 from milligym.physics.status import (  # noqa: F401  (re-exported)
     MAX_DURATION_S,
     MAX_FREQUENCY_HZ,
     STATUS_TEXT,
-    LaneState,
     SimulationError,
     check_drive,
 )
@@ -93,7 +93,7 @@ def lane_state(x: np.ndarray, ix: np.ndarray, lane: int) -> dict[str, object]:
     }
 
 
-class BatchSimulator:
+class BatchSimulator(LaneStateCopies):
     """``N`` robots on ``N`` terrains, advanced period by period.
 
     Args:
@@ -223,35 +223,6 @@ class BatchSimulator:
         ix[lane, K.I_MODE] = K.STICK
         ix[lane, K.I_SLIP] = 1
         ix[lane, K.I_SEG] = k_seg
-
-    # ------------------------------------------------------------------ state copies
-    def snapshot(self, lane: int) -> LaneState:
-        """The dynamic state of lane ``lane`` (a copy): restoring it into a lane with the
-        same robot and terrain continues the trajectory bit for bit."""
-        return LaneState(x=self.x[lane].copy(), ix=self.ix[lane].copy())
-
-    def restore(self, lanes: Sequence[int] | np.ndarray | int, state: LaneState) -> None:
-        """Write ``state`` (from :meth:`snapshot`) into ``lanes``; their robot and terrain
-        stay as set (give them the snapshot's with :meth:`set_lane` or
-        :meth:`copy_lane`)."""
-        idx = np.atleast_1d(np.asarray(lanes, dtype=np.int64))
-        if state.x.shape != (K.NX,) or state.ix.shape != (K.NI,):
-            raise ValueError(
-                f"state must hold x of shape ({K.NX},) and ix of shape ({K.NI},), got "
-                f"{state.x.shape} and {state.ix.shape}"
-            )
-        self.x[idx] = state.x
-        self.ix[idx] = state.ix
-
-    def copy_state(
-        self, sources: Sequence[int] | np.ndarray, targets: Sequence[int] | np.ndarray
-    ) -> None:
-        """Copy the dynamic state of lanes ``sources`` onto lanes ``targets`` (pairwise;
-        the targets must hold the same robot and terrain as their sources)."""
-        src = np.asarray(sources, dtype=np.int64)
-        dst = np.asarray(targets, dtype=np.int64)
-        self.x[dst] = self.x[src]
-        self.ix[dst] = self.ix[src]
 
     def copy_lane(self, source: int, lanes: Sequence[int] | np.ndarray) -> None:
         """Give ``lanes`` the robot and terrain of lane ``source`` (table rows copied, no

@@ -24,9 +24,10 @@ import numpy as np
 from milligym import _checks as check
 from milligym.physics import kernels as K
 from milligym.physics.jit import first_call_notice
+from milligym.physics.lane_state import LaneStateCopies
 from milligym.physics.sagittal import SagittalRobot
 from milligym.physics.sagittal_tables import SagittalTables, config_code
-from milligym.physics.status import STATUS_TEXT, LaneState, SimulationError, check_drive
+from milligym.physics.status import STATUS_TEXT, SimulationError, check_drive
 from milligym.physics.terrain import Surface, Terrain
 
 SAG_INTEGRATORS = ("exact", "rk4", "rk4_exact")
@@ -52,7 +53,7 @@ def _flat_surface(robot: SagittalRobot, terrain: Terrain) -> tuple[Surface, floa
     return terrain.surfaces[terrain.surface_index[0]], float(terrain.height_m[0])
 
 
-class SagittalBatchSimulator:
+class SagittalBatchSimulator(LaneStateCopies):
     """``N`` sagittal robots on flat ground, advanced period by period.
 
     Args: as :class:`~milligym.physics.batch.BatchSimulator`; ``integrator`` is
@@ -135,6 +136,7 @@ class SagittalBatchSimulator:
 
     record_width = K.SG_NREC
     record_names = RECORD_NAMES
+    lane_kind = "sagittal"
 
     @property
     def n_lanes(self) -> int:
@@ -240,36 +242,7 @@ class SagittalBatchSimulator:
         self._foot_y[lane] = foot_y_m
 
     # ------------------------------------------------------------------ state copies
-    def snapshot(self, lane: int) -> LaneState:
-        """The dynamic state of lane ``lane`` (a copy): restoring it into a lane with the
-        same robot and terrain continues the trajectory bit for bit."""
-        return LaneState(x=self.x[lane].copy(), ix=self.ix[lane].copy())
-
-    def restore(self, lanes: Sequence[int] | np.ndarray | int, state: LaneState) -> None:
-        """Write ``state`` (from :meth:`snapshot`) into ``lanes``; their robot and terrain
-        stay as set (give them the snapshot's with :meth:`set_lane` or :meth:`copy_lane`)."""
-        idx = np.atleast_1d(np.asarray(lanes, dtype=np.int64))
-        if state.x.shape != (K.SG_NX,) or state.ix.shape != (K.SG_NI,):
-            raise ValueError(
-                f"state must hold x of shape ({K.SG_NX},) and ix of shape ({K.SG_NI},) (a "
-                f"sagittal lane's), got {state.x.shape} and {state.ix.shape}"
-            )
-        self.x[idx] = state.x
-        self.ix[idx] = state.ix
-        self._keep_tables(idx)
-
-    def copy_state(
-        self, sources: Sequence[int] | np.ndarray, targets: Sequence[int] | np.ndarray
-    ) -> None:
-        """Copy the dynamic state of lanes ``sources`` onto lanes ``targets`` (pairwise;
-        the targets must hold the same robot and terrain as their sources)."""
-        src = np.asarray(sources, dtype=np.int64)
-        dst = np.asarray(targets, dtype=np.int64)
-        self.x[dst] = self.x[src]
-        self.ix[dst] = self.ix[src]
-        self._keep_tables(dst)
-
-    def _keep_tables(self, lanes: np.ndarray) -> None:
+    def _keep_lane_fields(self, lanes: np.ndarray) -> None:
         """A copied state names the table and ground of the lane it came from (another
         simulator's numbering, for a snapshot): lanes keep their own."""
         self.ix[lanes, K.IS_ROBOT] = self._lane_pair[lanes]
@@ -285,7 +258,7 @@ class SagittalBatchSimulator:
             if not np.any(self._lane_pair == pair):
                 self._free_pair(pair)
         self._ground[idx] = self._ground[source]
-        self._keep_tables(idx)
+        self._keep_lane_fields(idx)
         for lane in idx:
             self.robots[int(lane)] = self.robots[source]
             self.terrains[int(lane)] = self.terrains[source]

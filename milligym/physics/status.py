@@ -1,11 +1,9 @@
 """How a simulation reports trouble, shared by both batch simulators: the kernels' status
-codes in words, :class:`SimulationError`, the check of a drive before it runs, and
-:class:`LaneState`, the copy of a lane's state that both simulators snapshot and restore."""
+codes in words, :class:`SimulationError`, and the check of a drive before it runs."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import NamedTuple
 
 import numpy as np
 
@@ -23,14 +21,6 @@ STATUS_TEXT = {
     K.ERR_CONSISTENCY: "contact mode could not be resolved at an instant (Painleve-type)",
     K.ERR_PHASE: "entered a contact phase that the surface does not allow",
 }
-
-
-class LaneState(NamedTuple):
-    """One lane's dynamic state (``snapshot()`` of either batch simulator): the kernel's
-    float and int state rows (the foot's position is a row of ``x``)."""
-
-    x: np.ndarray
-    ix: np.ndarray
 
 
 class SimulationError(RuntimeError):

@@ -19,7 +19,7 @@ from milligym.agents.signals import flat_menu
 from milligym.agents.tune import TUNING_SEED_BASE, TuneResult, tune, write
 from milligym.agents.tuned import tuned_entry, tuned_parameters
 from milligym.envs.course import Course, Obstacle, RoughStretch
-from milligym.envs.robot_tasks import V1_ROBOTS
+from milligym.envs.robot_tasks import LEG_MODULE_ROBOTS, V1_ROBOTS
 from milligym.envs.suites import STANDARD_SEED_BASE, STANDARD_SUITE, get_suite, standard_suite
 from milligym.envs.task import TaskConfig
 
@@ -277,6 +277,10 @@ def test_standard_suite_is_every_robot_sensing_and_randomisation():
     assert all(e.env_kwargs["sensor_noise"] == 0.0 for e in noise_free)
     with pytest.raises(ValueError, match="unknown suite 'hard'"):
         get_suite("hard")
+    legs = get_suite("leg-modules") + get_suite("leg-modules-noise-free")
+    assert {e.env_kwargs["robot"] for e in legs} == set(LEG_MODULE_ROBOTS)
+    assert not {e.env_kwargs["robot"] for e in STANDARD_SUITE} & set(LEG_MODULE_ROBOTS)
+    assert len(legs) == 2 * 12 and sum(e.env_kwargs.get("sensor_noise") == 0.0 for e in legs) == 12
     with pytest.raises(ValueError, match="unknown v1 robot 'table2'"):
         standard_suite(robots=("table2",))
 
