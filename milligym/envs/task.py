@@ -42,7 +42,7 @@ from milligym.physics import kernels as K
 from milligym.physics.batch import BatchSimulator, LaneState
 from milligym.physics.metrics import cost_of_transport
 from milligym.physics.robot import Robot
-from milligym.physics.sagittal import is_sagittal
+from milligym.physics.sagittal import SagittalRobot, is_sagittal
 from milligym.physics.tables import internal_dim
 from milligym.physics.terrain import Terrain
 
@@ -79,18 +79,19 @@ class LaneSnapshot:
     __hash__ = None
 
 
-def first_mode_ratios(robot: Robot, nominal: Robot) -> tuple[float, float, float]:
+def first_mode_ratios(
+    robot: Robot | SagittalRobot, nominal: Robot | SagittalRobot
+) -> tuple[float, float, float]:
     """(gain, stiffness, damping) of the realised robot's first leg mode over the
     nominal's: the privileged observation's strength of the robot. A leg-module robot's
-    modules are realised independently; their ratios are averaged."""
-    legs = [(robot, nominal)]
-    if is_sagittal(robot):
-        legs = list(zip(robot.modules, nominal.modules))
+    modules are realised independently; their ratios are averaged (plain floats: this
+    runs per lane and step)."""
+    legs = list(zip(robot.modules, nominal.modules)) if is_sagittal(robot) else [(robot, nominal)]
     names = ("gain_npv", "stiffness_npm", "damping_nspm")
-    ratios = [
-        [getattr(leg.modes[0], n) / getattr(ref.modes[0], n) for n in names] for leg, ref in legs
-    ]
-    return tuple(float(v) for v in np.mean(ratios, axis=0))
+    return tuple(
+        sum(getattr(leg.modes[0], n) / getattr(ref.modes[0], n) for leg, ref in legs) / len(legs)
+        for n in names
+    )
 
 
 class GaitTask:
