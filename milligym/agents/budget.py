@@ -117,6 +117,7 @@ class BudgetPlanner(Policy):
         self.period = cfg.control_period_s
         self.expected_mm = self.menu.speed_mps * self.period * 1e3
         self.is_run = np.arange(len(drives)) < self.n_run
+        self.safe = ~self.menu.tumbled  # drives that tumbled no menu realisation
         # travel runs below the floor voltage are never chosen (they stall at barriers)
         self.travel = ~self.is_run | (self.menu.voltage_v >= float(params["min_run_voltage_v"]))
         self.lag = 2 if self.reader.has_camera else 1  # calls from a choice to its reading
@@ -211,7 +212,7 @@ class BudgetPlanner(Policy):
         cost[:, self.bounce_index] = np.inf
         cost[:, ~self.travel] = np.inf
         # a drive that tumbled a menu realisation is never chosen, even when late
-        fast_enough = (speed >= needed[:, None]) & ~self.menu.tumbled[None, :]
+        fast_enough = (speed >= needed[:, None]) & self.safe[None, :]
         cheapest = np.argmin(np.where(fast_enough, cost, np.inf), axis=1)
         speed_ok = speed.copy()
         speed_ok[:, self.barrier_index] = -np.inf

@@ -239,11 +239,11 @@ def _check_flat(config: TaskConfig, robot: SagittalRobot) -> None:
             )
         return
     course = get_course(config.course)
-    segments = course.terrain(robot.surface).n_segments
-    if segments != 1:
+    terrain = course.terrain(robot.surface)
+    if not terrain.is_level:
         raise ValueError(
             f"robot {robot.name!r} has leg modules and {where}; course {course.name!r} has "
-            f"{segments} segments (obstacles, roughness or patches); allowed: 'flat', "
+            f"{terrain.n_segments} segments (obstacles, roughness or patches); allowed: 'flat', "
             "'random' or a Course without obstacles, roughness or patches"
         )
 

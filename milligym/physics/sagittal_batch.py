@@ -45,7 +45,7 @@ RECORD_NAMES = (
 
 
 def _flat_surface(robot: SagittalRobot, terrain: Terrain) -> tuple[Surface, float]:
-    if terrain.n_segments != 1:
+    if not terrain.is_level:
         raise ValueError(
             f"robot {robot.name!r} is a SagittalRobot: only flat terrain (one segment) is "
             f"supported for leg-module robots, got a terrain with {terrain.n_segments} segments"
@@ -131,7 +131,6 @@ class SagittalBatchSimulator(LaneStateCopies):
         self._no_rec = np.zeros((0, K.SG_NREC))
         self._no_cyc = np.zeros((0, K.NCYC))
         self._no_log = np.zeros((0, K.NLOG))
-        self._foot_y = np.zeros(n)
         self.reset()
 
     record_width = K.SG_NREC
@@ -239,7 +238,6 @@ class SagittalBatchSimulator(LaneStateCopies):
         ix[lane, K.IS_ROBOT] = pair
         ix[lane, K.IS_CODE] = code
         ix[lane, K.IS_NEED] = -1
-        self._foot_y[lane] = foot_y_m
 
     # ------------------------------------------------------------------ state copies
     def _keep_lane_fields(self, lanes: np.ndarray) -> None:

@@ -101,6 +101,11 @@ class Terrain:
     def n_segments(self) -> int:
         return len(self.height_m)
 
+    @property
+    def is_level(self) -> bool:
+        """One segment: level ground of one surface (all the sagittal kernel simulates)."""
+        return self.n_segments == 1
+
     def segment_at(self, y_m: float) -> int:
         """Index of the segment that contains position ``y_m``."""
         return int(np.searchsorted(np.asarray(self.start_m), y_m, side="right"))
