@@ -9,7 +9,8 @@ eta are found (Fig. 13b):
 * hopping regime: cells where at least 3 in 4 realisations hop (regular hopping, the
   calibration's threshold) and whose jump is at least half the largest hop in the map
   (so that micro-hops at a few volts, cheap but useless for clearing anything, do not
-  count);
+  count) and whose speed is at least half the fastest such hop's (so that a crawl at a
+  hertz or two, as cheap per metre as any quasi-static hop, does not count either);
 * running regime: other cells moving forward at least twice as fast as the fastest hop
   (the fast resonant gait; at 200 Hz it is chaotic and classed ``irregular``).
 
@@ -129,6 +130,11 @@ class GaitMap:
         fastest_hop = float(np.max(np.where(hop, self.speed_mps, 0.0), initial=0.0))
         speed = np.where(usable, self.speed_mps, 0.0)
         run = usable & (~hop) & (speed >= 2.0 * fastest_hop) & (speed > 0.0)
+        # and a hop that goes somewhere: at least half as fast as the fastest hop. Below
+        # the hop resonance every cycle is the same quasi-static hop, so eta is nearly
+        # flat in frequency and its maximum would otherwise fall on a crawl (the leg-module
+        # biped: 1.2 Hz, 2 mm/s, against 13.5 mm/s at 11.7 Hz); no running cell changes
+        hop &= speed >= 0.5 * fastest_hop
         return {"hopping": hop, "running": run}
 
     def find_local_maxima(self) -> None:

@@ -56,6 +56,26 @@ def test_a_cell_where_half_the_seeds_hop_is_not_a_regular_hop():
     assert REGULAR_HOP_FRACTION == 0.75
 
 
+def test_a_crawling_hop_is_no_optimum_however_cheap():
+    """Below the hop resonance every cycle is the same quasi-static hop, so eta is nearly
+    flat in frequency: a 5 Hz hop at 2 mm/s may edge out a 14 Hz hop at 12 mm/s on eta.
+    A hop slower than half the fastest hop is no hopping candidate (the leg-module biped's
+    1.2 Hz / 2 mm/s optimum before the rule); the running regime does not move."""
+    hop, irregular = gaits.HOP, gaits.IRREGULAR
+    args = dict(
+        hop_fraction=[1.0, 1.0, 0.0, 0.0],
+        jump_m=[1.2e-3, 1.1e-3, 0.3e-3, 0.3e-3],
+        eta=[0.0066, 0.0062, 0.006, 0.005],
+        gait=[hop, hop, irregular, irregular],
+    )
+    result = _map(speed_mps=[0.002, 0.012, 0.034, 0.030], **args)
+    assert result.regime_masks()["hopping"].tolist() == [[False, True, False, False]]
+    assert result.regime_masks()["running"].tolist() == [[False, False, True, True]]
+    assert result.optimal_hopping.frequency_hz == 14.0
+    # exactly half the fastest hop's speed still counts, and then wins on eta
+    assert _map(speed_mps=[0.006, 0.012, 0.034, 0.030], **args).optimal_hopping.frequency_hz == 5.0
+
+
 def test_a_failed_lane_leaves_its_cell_out_and_the_regimes_intact(monkeypatch):
     """One failed realisation (NaN) must not turn the map's means or regimes into NaN."""
     from milligym.analysis.gait_map import gait_map
