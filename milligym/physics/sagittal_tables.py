@@ -13,6 +13,7 @@ created, before any simulation runs. SI units throughout.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from typing import NamedTuple
@@ -390,16 +391,12 @@ def build_configuration(robot: SagittalRobot, st: _Static, mu: float, code: int)
     )
 
 
-def check_well_posed(robot: SagittalRobot, st: _Static, surface: Surface) -> None:
-    """Refuse Painleve-type slip: every configuration's D = G M^-1 H^T must have a
-    positive determinant (all configurations for up to 5 contacts, else every single and
-    pair of slipping contacts)."""
-    mu = surface.friction
-    if math.isinf(mu):
-        return
-    n_c = len(st.roles)
+def _slip_combinations(n_c: int) -> np.ndarray:
+    """The contact-mode combinations :func:`check_well_posed` examines, ``(n, n_c)``:
+    every one with a slipping contact for up to 5 contacts, else every single slipping
+    contact and every pair of active contacts with one of them slipping."""
     if n_c <= 5:
-        combos = itertools.product(range(4), repeat=n_c)
+        combos = np.array(list(itertools.product(range(4), repeat=n_c)), dtype=np.int64)
     else:
         singles = [[m if c == k else 0 for c in range(n_c)] for k in range(n_c) for m in (2, 3)]
         pairs = [
@@ -409,25 +406,83 @@ def check_well_posed(robot: SagittalRobot, st: _Static, surface: Surface) -> Non
             for ma in (1, 2, 3)
             for mb in (1, 2, 3)
         ]
-        combos = singles + pairs
-    for modes in combos:
-        modes = list(modes)
-        if not any(m in (K.CM_SLIP_P, K.CM_SLIP_N) for m in modes):
-            continue
-        g, h, _, _ = _rows(st, modes, mu)
-        d = g @ (st.minv[:, None] * h.T)
-        ref = g @ (st.minv[:, None] * g.T)
-        det = np.linalg.det(d)
-        det_ref = abs(np.linalg.det(ref)) + 1e-300
-        if det_ref < 1e-12 * np.prod(np.abs(np.diag(ref)) + 1e-300):
-            continue  # statically indeterminate stance: handled by the regularisation
-        if det / det_ref <= 1e-9:
-            raise ValueError(
-                f"robot {robot.name!r} on surface {surface.name!r} (friction={mu:g}): the "
-                f"contact configuration {modes} (0 off, 1 stick, 2/3 slip +/-) has a "
-                f"non-positive Delassus determinant ratio ({det / det_ref:.3g}); this "
-                "Painleve-type slip is ill-posed. Allowed: a smaller friction coefficient"
-            )
+        combos = np.array(singles + pairs, dtype=np.int64)
+    slipping = (combos == K.CM_SLIP_P) | (combos == K.CM_SLIP_N)
+    return combos[slipping.any(axis=1)]
+
+
+def _row_indices(modes: np.ndarray) -> tuple[list[int], list[int]]:
+    """Constraint and force rows of one mode combination as indices into the candidate
+    rows of :func:`check_well_posed` (contact c: 4c = G_y, 4c + 1 = G_z, 4c + 2 / 3 = the
+    slip force rows G_z -/+ mu G_y); the order of :func:`_rows`."""
+    g_idx, h_idx = [], []
+    for c, m in enumerate(modes):
+        if m == K.CM_STICK:
+            g_idx += [4 * c, 4 * c + 1]
+            h_idx += [4 * c, 4 * c + 1]
+        elif m != K.CM_OFF:
+            g_idx.append(4 * c + 1)
+            h_idx.append(4 * c + (2 if m == K.CM_SLIP_P else 3))
+    return g_idx, h_idx
+
+
+@functools.lru_cache(maxsize=None)
+def _combination_rows(n_c: int) -> tuple[np.ndarray, list[tuple[np.ndarray, ...]]]:
+    """The combinations of :func:`_slip_combinations` and, per number of rows, their
+    indices and stacked row indices ``(members, g_idx, h_idx)`` (built once per contact
+    count; read only)."""
+    combos = _slip_combinations(n_c)
+    rows = [_row_indices(modes) for modes in combos]
+    n_rows = np.array([len(g_idx) for g_idx, _ in rows])
+    groups = []
+    for n in np.unique(n_rows):
+        members = np.flatnonzero(n_rows == n)
+        g_idx = np.array([rows[k][0] for k in members])
+        h_idx = np.array([rows[k][1] for k in members])
+        groups.append((members, g_idx, h_idx))
+    return combos, groups
+
+
+def check_well_posed(robot: SagittalRobot, st: _Static, surface: Surface) -> None:
+    """Refuse Painleve-type slip: every configuration's D = G M^-1 H^T must have a
+    positive determinant (all configurations for up to 5 contacts, else every single and
+    pair of slipping contacts).
+
+    Every D is a block of one product matrix of the candidate rows (each contact's G_y,
+    G_z and slip force rows), and the determinants of the configurations with the same
+    number of rows are taken in one batched call: a new fabrication realisation (every
+    randomised episode) is checked in about a millisecond, not a loop of a thousand small
+    products (``tests/physics/test_sagittal_tables.py``)."""
+    mu = surface.friction
+    if math.isinf(mu):
+        return
+    n_c = len(st.roles)
+    candidates = np.concatenate(
+        [
+            np.stack([st.gy[c], st.gz[c], st.gz[c] - mu * st.gy[c], st.gz[c] + mu * st.gy[c]])
+            for c in range(n_c)
+        ]
+    )
+    products = candidates @ (st.minv[:, None] * candidates.T)
+    combos, groups = _combination_rows(n_c)
+    ratios = np.full(len(combos), np.inf)  # det(D) / |det(G M^-1 G^T)|, inf: not examined
+    for members, g_idx, h_idx in groups:
+        det = np.linalg.det(products[g_idx[:, :, None], h_idx[:, None, :]])
+        ref = products[g_idx[:, :, None], g_idx[:, None, :]]
+        det_ref = np.abs(np.linalg.det(ref)) + 1e-300
+        diagonal = np.prod(np.abs(np.diagonal(ref, axis1=1, axis2=2)) + 1e-300, axis=1)
+        # a statically indeterminate stance is handled by the kernel's regularisation
+        determinate = det_ref >= 1e-12 * diagonal
+        ratios[members[determinate]] = det[determinate] / det_ref[determinate]
+    bad = np.flatnonzero(ratios <= 1e-9)
+    if bad.size:
+        k = int(bad[0])  # the first in the combinations' order
+        raise ValueError(
+            f"robot {robot.name!r} on surface {surface.name!r} (friction={mu:g}): the "
+            f"contact configuration {combos[k].tolist()} (0 off, 1 stick, 2/3 slip +/-) "
+            f"has a non-positive Delassus determinant ratio ({ratios[k]:.3g}); this "
+            "Painleve-type slip is ill-posed. Allowed: a smaller friction coefficient"
+        )
 
 
 class SagittalTables:

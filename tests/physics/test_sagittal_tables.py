@@ -48,3 +48,53 @@ def test_slot_event_tables_are_the_event_functions_of_their_configuration():
             assert np.allclose(a.cevr[0, s, kk, :rr], sign * u[2], rtol=0, atol=1e-12)
         assert np.all(a.cevr[0, s, k + 2 :] == 0.0)
     assert {K.CM_OFF, K.CM_STICK} <= modes_seen
+
+
+def _first_ill_posed(st, mu, combos):
+    """The reference rule, configuration by configuration: the first combination whose
+    D = G M^-1 H^T has a non-positive determinant ratio (or None)."""
+    from milligym.physics.sagittal_tables import _rows
+
+    for modes in combos:
+        g, h, _, _ = _rows(st, list(modes), mu)
+        ref = g @ (st.minv[:, None] * g.T)
+        det_ref = abs(np.linalg.det(ref)) + 1e-300
+        if det_ref < 1e-12 * np.prod(np.abs(np.diag(ref)) + 1e-300):
+            continue
+        if np.linalg.det(g @ (st.minv[:, None] * h.T)) / det_ref <= 1e-9:
+            return [int(m) for m in modes]
+    return None
+
+
+def test_the_batched_well_posedness_check_refuses_exactly_the_ill_posed_configurations():
+    """check_well_posed takes every D as a block of one product matrix, batched by size;
+    on the three leg-module robots (5 and 7 contacts: every combination, and the single /
+    pair rule) over frictions from well-posed to Painleve it refuses exactly when a
+    configuration by configuration check finds an ill-posed one, and names that one."""
+    import dataclasses
+
+    import pytest
+
+    from milligym.physics.sagittal_tables import (
+        _slip_combinations,
+        check_well_posed,
+        static_model,
+    )
+
+    refused = 0
+    for name in ("biped_modules", "quadruped_modules", "hexapod_modules"):
+        robot = get_robot(name).with_spread(2)
+        st = static_model(robot)
+        combos = _slip_combinations(len(st.roles))
+        assert all(((c == K.CM_SLIP_P) | (c == K.CM_SLIP_N)).any() for c in combos)
+        for mu in (0.3, 1.0, 2.0, 5.0):
+            surface = dataclasses.replace(robot.surface, friction=mu)
+            bad = _first_ill_posed(st, mu, combos)
+            if bad is None:
+                check_well_posed(robot, st, surface)
+                continue
+            refused += 1
+            with pytest.raises(ValueError, match="Painleve") as err:
+                check_well_posed(robot, st, surface)
+            assert f"configuration {bad} " in str(err.value)
+    assert refused >= 3  # the sweep reaches the ill-posed frictions
