@@ -210,26 +210,40 @@ def config_code(modes: list[int]) -> int:
     return sum(int(m) << (2 * c) for c, m in enumerate(modes))
 
 
-def _rows(st: _Static, modes: list[int], mu: float):
-    g_rows, h_rows, row_c, row_d = [], [], [], []
+def _candidate_rows(st: _Static, mu: float) -> np.ndarray:
+    """Every row a configuration can take, ``(4 n_c, nq)``: contact c's G_y (4c), G_z
+    (4c + 1) and slip force rows G_z - mu G_y (4c + 2, slip +) and G_z + mu G_y (4c + 3,
+    slip -); the slip rows are zero on a surface without slip (infinite friction)."""
+    rows = []
+    for c in range(len(st.roles)):
+        slip = st.gy[c] * mu if math.isfinite(mu) else np.zeros_like(st.gy[c])
+        rows += [st.gy[c], st.gz[c], st.gz[c] - slip, st.gz[c] + slip]
+    return np.array(rows).reshape(-1, st.nq)
+
+
+def _row_indices(modes) -> tuple[list[int], list[int], list[int], list[int]]:
+    """A mode combination's constraint rows, force rows (indices into
+    :func:`_candidate_rows`) and each row's contact and direction (0 y, 1 z): a stuck
+    contact gives its y and z rows, a slipping one its z row with the slip force row."""
+    g_idx, h_idx, row_c, row_d = [], [], [], []
     for c, m in enumerate(modes):
-        if m == K.CM_OFF:
-            continue
         if m == K.CM_STICK:
-            g_rows += [st.gy[c], st.gz[c]]
-            h_rows += [st.gy[c], st.gz[c]]
+            g_idx += [4 * c, 4 * c + 1]
+            h_idx += [4 * c, 4 * c + 1]
             row_c += [c, c]
             row_d += [0, 1]
-        else:
-            s = 1.0 if m == K.CM_SLIP_P else -1.0
-            g_rows.append(st.gz[c])
-            h_rows.append(st.gz[c] - s * mu * st.gy[c])
+        elif m != K.CM_OFF:
+            g_idx.append(4 * c + 1)
+            h_idx.append(4 * c + (2 if m == K.CM_SLIP_P else 3))
             row_c.append(c)
             row_d.append(1)
-    nq = st.nq
-    g = np.array(g_rows).reshape(-1, nq)
-    h = np.array(h_rows).reshape(-1, nq)
-    return g, h, row_c, row_d
+    return g_idx, h_idx, row_c, row_d
+
+
+def _rows(st: _Static, modes: list[int], mu: float):
+    g_idx, h_idx, row_c, row_d = _row_indices(modes)
+    candidates = _candidate_rows(st, mu)
+    return candidates[g_idx], candidates[h_idx], row_c, row_d
 
 
 def _delassus(st: _Static, g: np.ndarray, h: np.ndarray) -> np.ndarray:
@@ -411,28 +425,13 @@ def _slip_combinations(n_c: int) -> np.ndarray:
     return combos[slipping.any(axis=1)]
 
 
-def _row_indices(modes: np.ndarray) -> tuple[list[int], list[int]]:
-    """Constraint and force rows of one mode combination as indices into the candidate
-    rows of :func:`check_well_posed` (contact c: 4c = G_y, 4c + 1 = G_z, 4c + 2 / 3 = the
-    slip force rows G_z -/+ mu G_y); the order of :func:`_rows`."""
-    g_idx, h_idx = [], []
-    for c, m in enumerate(modes):
-        if m == K.CM_STICK:
-            g_idx += [4 * c, 4 * c + 1]
-            h_idx += [4 * c, 4 * c + 1]
-        elif m != K.CM_OFF:
-            g_idx.append(4 * c + 1)
-            h_idx.append(4 * c + (2 if m == K.CM_SLIP_P else 3))
-    return g_idx, h_idx
-
-
 @functools.lru_cache(maxsize=None)
 def _combination_rows(n_c: int) -> tuple[np.ndarray, list[tuple[np.ndarray, ...]]]:
     """The combinations of :func:`_slip_combinations` and, per number of rows, their
     indices and stacked row indices ``(members, g_idx, h_idx)`` (built once per contact
     count; read only)."""
     combos = _slip_combinations(n_c)
-    rows = [_row_indices(modes) for modes in combos]
+    rows = [_row_indices(modes)[:2] for modes in combos]
     n_rows = np.array([len(g_idx) for g_idx, _ in rows])
     groups = []
     for n in np.unique(n_rows):
@@ -456,15 +455,9 @@ def check_well_posed(robot: SagittalRobot, st: _Static, surface: Surface) -> Non
     mu = surface.friction
     if math.isinf(mu):
         return
-    n_c = len(st.roles)
-    candidates = np.concatenate(
-        [
-            np.stack([st.gy[c], st.gz[c], st.gz[c] - mu * st.gy[c], st.gz[c] + mu * st.gy[c]])
-            for c in range(n_c)
-        ]
-    )
+    candidates = _candidate_rows(st, mu)
     products = candidates @ (st.minv[:, None] * candidates.T)
-    combos, groups = _combination_rows(n_c)
+    combos, groups = _combination_rows(len(st.roles))
     ratios = np.full(len(combos), np.inf)  # det(D) / |det(G M^-1 G^T)|, inf: not examined
     for members, g_idx, h_idx in groups:
         det = np.linalg.det(products[g_idx[:, :, None], h_idx[:, None, :]])
